@@ -1,0 +1,192 @@
+"""Write and read datasets, one episode at a time, so that no finished episode is ever lost.
+
+While a collection runs, each finished episode goes to its own shard file in ``<out>.parts/``
+(written to a temporary name, then renamed), and ``<out>`` itself is rewritten (also atomically)
+as a small index whose ``data/demo_<i>`` entries are HDF5 external links to the shards. At every
+moment ``<out>`` is a complete, readable dataset of the finished episodes, even if the process
+is killed. :meth:`DatasetWriter.close` then folds the shards into one self-contained file.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from olaf.data.episode import Episode
+from olaf.data.schema import SCHEMA_ATTR, SCHEMA_VERSION, episode_index, episode_name
+from olaf.errors import DatasetError, OlafError
+
+
+def check_output_path(path: str | Path, overwrite: bool) -> Path:
+    """Fail early, with one clear line, if ``path`` cannot be written."""
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise OlafError(f"{path} already exists; pass --overwrite to replace it")
+    if path.is_dir():
+        raise OlafError(f"{path} is a directory, not a dataset file")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.exists():
+        raise OlafError(f"cannot write {path}: directory {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise OlafError(f"cannot write {path}: directory {parent} is not writable")
+    return path
+
+
+def _write_episode(group: h5py.Group, episode: Episode, compress: bool) -> None:
+    def put(parent: h5py.Group, name: str, data: np.ndarray) -> None:
+        image = data.dtype == np.uint8 and data.ndim == 4
+        kwargs = {"compression": "gzip", "compression_opts": 4} if (compress and image) else {}
+        parent.create_dataset(name, data=data, **kwargs)
+
+    for key in ("obs", "next_obs"):
+        sub = group.create_group(key)
+        for name, data in getattr(episode, key).items():
+            put(sub, name, data)
+    for name in ("actions", "rewards", "dones", "states", "action_modes"):
+        put(group, name, getattr(episode, name))
+    for name, data in episode.extras.items():
+        put(group, name, data)
+    group.attrs["num_samples"] = len(episode)
+    for name, value in episode.attrs.items():
+        group.attrs[name] = json.dumps(value) if isinstance(value, (dict, list)) else value
+
+
+def _write_root_attrs(data: h5py.Group, root: h5py.File, env_args: dict[str, Any], total: int,
+                      attrs: dict[str, Any]) -> None:
+    root.attrs[SCHEMA_ATTR] = SCHEMA_VERSION
+    data.attrs["total"] = int(total)
+    data.attrs["env_args"] = json.dumps(env_args)
+    for name, value in attrs.items():
+        data.attrs[name] = json.dumps(value) if isinstance(value, (dict, list)) else value
+
+
+class DatasetWriter:
+    """Append episodes to a dataset file; safe against interruption at any point."""
+
+    def __init__(self, path: str | Path, env_args: dict[str, Any], overwrite: bool = False,
+                 attrs: dict[str, Any] | None = None, compress_images: bool = True) -> None:
+        self.path = check_output_path(path, overwrite)
+        self.env_args = env_args
+        self.attrs = dict(attrs or {})
+        self.compress_images = compress_images
+        self.parts = self.path.with_name(self.path.name + ".parts")
+        if self.parts.exists():
+            shutil.rmtree(self.parts)
+        self.parts.mkdir()
+        self._episodes: list[tuple[str, int]] = []  # (name, num_samples)
+        self._closed = False
+        self._write_index()
+
+    def __enter__(self) -> DatasetWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __len__(self) -> int:
+        return len(self._episodes)
+
+    def add(self, episode: Episode) -> str:
+        """Store one finished episode durably; returns its name (``demo_<i>``)."""
+        if self._closed:
+            raise RuntimeError("writer is closed")
+        name = episode_name(len(self._episodes))
+        shard = self.parts / f"{name}.hdf5"
+        tmp = shard.with_suffix(".tmp")
+        with h5py.File(tmp, "w") as f:
+            _write_episode(f.create_group(name), episode, self.compress_images)
+        os.replace(tmp, shard)
+        self._episodes.append((name, len(episode)))
+        self._write_index()
+        return name
+
+    def _write_index(self) -> None:
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        with h5py.File(tmp, "w") as f:
+            data = f.create_group("data")
+            for name, _ in self._episodes:
+                data[name] = h5py.ExternalLink(f"{self.parts.name}/{name}.hdf5", f"/{name}")
+            _write_root_attrs(data, f, self.env_args, sum(n for _, n in self._episodes), self.attrs)
+        os.replace(tmp, self.path)
+
+    def close(self) -> None:
+        """Fold the shards into one self-contained file (atomically) and remove them."""
+        if self._closed:
+            return
+        self._closed = True
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        with h5py.File(tmp, "w") as f:
+            data = f.create_group("data")
+            for name, _ in self._episodes:
+                with h5py.File(self.parts / f"{name}.hdf5", "r") as shard:
+                    shard.copy(shard[name], data, name=name)
+            _write_root_attrs(data, f, self.env_args, sum(n for _, n in self._episodes), self.attrs)
+        os.replace(tmp, self.path)
+        shutil.rmtree(self.parts, ignore_errors=True)
+
+
+def open_dataset(path: str | Path) -> h5py.File:
+    """Open a dataset for reading, with a clear error for missing or unreadable files."""
+    path = Path(path)
+    if not path.exists():
+        raise DatasetError(f"{path}: no such file")
+    if path.is_dir():
+        raise DatasetError(f"{path}: is a directory, not a dataset file")
+    try:
+        return h5py.File(path, "r")
+    except OSError as exc:
+        raise DatasetError(f"{path}: not a readable HDF5 file (truncated or corrupt?): {exc}") from None
+
+
+def episode_names(f: h5py.File) -> list[str]:
+    if "data" not in f:
+        raise DatasetError(f"{f.filename}: missing group 'data'")
+    return sorted(f["data"].keys(), key=episode_index)
+
+
+def env_args_of(f: h5py.File) -> dict[str, Any]:
+    try:
+        return json.loads(f["data"].attrs["env_args"])
+    except (KeyError, json.JSONDecodeError) as exc:
+        raise DatasetError(f"{f.filename}: data.attrs['env_args'] is missing or not JSON") from exc
+
+
+def _decode_attr(value: Any) -> Any:
+    if isinstance(value, bytes):
+        value = value.decode()
+    if isinstance(value, str) and value[:1] in "[{":
+        try:
+            return json.loads(value)
+        except json.JSONDecodeError:
+            return value
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def read_episode(group: h5py.Group) -> Episode:
+    known = {"obs", "next_obs", "actions", "rewards", "dones", "states", "action_modes"}
+    return Episode(
+        obs={k: group["obs"][k][()] for k in group["obs"]},
+        next_obs={k: group["next_obs"][k][()] for k in group["next_obs"]},
+        actions=group["actions"][()],
+        rewards=group["rewards"][()],
+        dones=group["dones"][()],
+        states=group["states"][()],
+        action_modes=group["action_modes"][()],
+        attrs={k: _decode_attr(v) for k, v in group.attrs.items() if k != "num_samples"},
+        extras={k: group[k][()] for k in group if k not in known and isinstance(group[k], h5py.Dataset)},
+    )
+
+
+def iter_episodes(path: str | Path) -> Iterator[tuple[str, Episode]]:
+    with open_dataset(path) as f:
+        for name in episode_names(f):
+            yield name, read_episode(f["data"][name])

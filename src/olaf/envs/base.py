@@ -1,0 +1,270 @@
+"""The task interface every olaf stage talks to, on top of a robosuite environment.
+
+A ``TaskEnv`` owns one robosuite env and adds what OLAF needs beyond it: seeded resets with all
+randomness from one generator, a fixed observation layout (robomimic's low-dim keys plus optional
+84x84 cameras), privileged task state for experts and simulated users, named task stages, the
+task's text for the LLM, and the textualized state for the relabel prompt.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from abc import ABC, abstractmethod
+from dataclasses import asdict, dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from olaf.envs import geometry
+from olaf.envs.robosuite_import import basic_panda_controller, robosuite
+from olaf.errors import OlafError
+
+ACTION_DIM = 7
+LOW_DIM_KEYS = ("robot0_eef_pos", "robot0_eef_quat", "robot0_gripper_qpos", "object")
+CAMERAS = ("agentview", "robot0_eye_in_hand")
+IMAGE_KEYS = tuple(f"{camera}_image" for camera in CAMERAS)
+
+
+@dataclass
+class EnvConfig:
+    """How to build a task environment; saved with datasets so a run can be rebuilt."""
+
+    task: str
+    horizon: int | None = None
+    cameras: bool = False
+    image_size: int = 84
+    control_freq: int = 20
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.horizon is not None and self.horizon < 1:
+            raise ValueError(f"horizon must be >= 1, got {self.horizon}")
+        if not 16 <= self.image_size <= 512:
+            raise ValueError(f"image_size must be in [16, 512], got {self.image_size}")
+        if self.control_freq < 1:
+            raise ValueError(f"control_freq must be >= 1, got {self.control_freq}")
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> EnvConfig:
+        unknown = set(data) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"unknown EnvConfig keys: {sorted(unknown)}")
+        return cls(**data)
+
+
+@dataclass
+class StepResult:
+    obs: dict[str, np.ndarray]
+    reward: float
+    done: bool
+    success: bool
+    stage: str
+
+
+def cm(values: np.ndarray) -> list[int]:
+    """Positions in metres as whole centimetres (Python ints: no int8 wrap-around)."""
+    return [int(round(float(v) * 100.0)) for v in values]
+
+
+def deg(values: np.ndarray) -> list[int]:
+    """Angles in radians as whole degrees in [-180, 180)."""
+    return [int(round(math.degrees(geometry.wrap_angle(float(v))))) for v in values]
+
+
+class TaskEnv(ABC):
+    """Base class of every task. Subclasses fill in the class attributes and the task hooks."""
+
+    name: ClassVar[str]
+    robosuite_env: ClassVar[str]
+    default_horizon: ClassVar[int]
+    stages: ClassVar[tuple[str, ...]]
+    description: ClassVar[str]
+
+    def __init__(self, config: EnvConfig | None = None) -> None:
+        self.config = config or EnvConfig(task=self.name)
+        if self.config.task != self.name:
+            raise OlafError(f"config is for task {self.config.task!r}, not {self.name!r}")
+        self.horizon = self.config.horizon or self.default_horizon
+        self._kwargs = self._robosuite_kwargs()
+        self.env = self._build(self._kwargs)
+        if self.config.cameras:
+            self._configure_fast_rendering()
+        self.t = 0
+        self._obs: dict[str, np.ndarray] = {}
+
+    # ----- construction -----
+    def _robosuite_kwargs(self) -> dict[str, Any]:
+        size = self.config.image_size
+        kwargs: dict[str, Any] = dict(
+            robots="Panda",
+            controller_configs=basic_panda_controller(),
+            has_renderer=False,
+            has_offscreen_renderer=self.config.cameras,
+            use_camera_obs=self.config.cameras,
+            use_object_obs=True,
+            reward_shaping=False,
+            control_freq=self.config.control_freq,
+            horizon=self.horizon,
+            ignore_done=True,
+            hard_reset=False,
+        )
+        if self.config.cameras:
+            kwargs.update(camera_names=list(CAMERAS), camera_heights=size, camera_widths=size)
+        kwargs.update(self.task_kwargs())
+        kwargs.update(self.config.extra)
+        return kwargs
+
+    def task_kwargs(self) -> dict[str, Any]:
+        """Task-specific keyword arguments for the robosuite environment."""
+        return {}
+
+    def _build(self, kwargs: dict[str, Any]) -> Any:
+        return robosuite.make(self.robosuite_env, **kwargs)
+
+    def _configure_fast_rendering(self) -> None:
+        """No multisampling, shadows or reflections, and an offscreen buffer the image's size.
+
+        On a CPU renderer this cuts two 84x84 cameras from ~300 ms to ~40 ms per step.
+        """
+        import mujoco
+
+        sim = self.env.sim
+        model = sim.model._model
+        model.vis.quality.offsamples = 0
+        model.vis.global_.offwidth = self.config.image_size
+        model.vis.global_.offheight = self.config.image_size
+        context = sim._render_context_offscreen
+        context.con.free()
+        context._set_mujoco_context_and_buffers()
+        context.scn.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        context.scn.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+
+    # ----- episode -----
+    def reset(self, seed: int | None = None) -> dict[str, np.ndarray]:
+        """Start an episode; the same seed gives the same initial state and observations."""
+        if seed is not None:
+            # robosuite's samplers hold a reference to env.rng: reseed it in place.
+            self.env.rng.bit_generator.state = np.random.default_rng(seed).bit_generator.state
+        raw = self.env.reset()
+        self.t = 0
+        self._obs = self._convert_obs(raw)
+        return self._obs
+
+    def step(self, action: np.ndarray) -> StepResult:
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != (ACTION_DIM,):
+            raise ValueError(f"action must have shape ({ACTION_DIM},), got {action.shape}")
+        if not np.all(np.isfinite(action)):
+            raise ValueError(f"action must be finite, got {action}")
+        raw, reward, _, _ = self.env.step(np.clip(action, -1.0, 1.0))
+        self.t += 1
+        self._obs = self._convert_obs(raw)
+        success = self.is_success()
+        return StepResult(
+            obs=self._obs,
+            reward=float(reward),
+            done=success or self.t >= self.horizon,
+            success=success,
+            stage=self.stage(),
+        )
+
+    def _convert_obs(self, raw: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        obs = {
+            "robot0_eef_pos": np.asarray(raw["robot0_eef_pos"], dtype=np.float64),
+            "robot0_eef_quat": np.asarray(raw["robot0_eef_quat"], dtype=np.float64),
+            "robot0_gripper_qpos": np.asarray(raw["robot0_gripper_qpos"], dtype=np.float64),
+            "object": np.asarray(raw["object-state"], dtype=np.float64),
+        }
+        if self.config.cameras:
+            for key in IMAGE_KEYS:
+                # Offscreen renders come out bottom row first.
+                obs[key] = np.ascontiguousarray(raw[key][::-1])
+        return obs
+
+    @property
+    def obs(self) -> dict[str, np.ndarray]:
+        return self._obs
+
+    def get_state(self) -> np.ndarray:
+        """Flattened simulator state (time, qpos, qvel), as robomimic stores in ``states``."""
+        return np.asarray(self.env.sim.get_state().flatten(), dtype=np.float64)
+
+    def set_state(self, state: np.ndarray) -> dict[str, np.ndarray]:
+        """Restore a state from :meth:`get_state` and return the observation there."""
+        state = np.asarray(state, dtype=np.float64)
+        expected = self.get_state().shape
+        if state.shape != expected:
+            raise OlafError(f"state has shape {state.shape}, this task's states have shape {expected}")
+        self.env.sim.set_state_from_flattened(state)
+        self.env.sim.forward()
+        self._obs = self._convert_obs(self.env._get_observations(force_update=True))
+        return self._obs
+
+    def close(self) -> None:
+        self.env.close()
+
+    # ----- robot state -----
+    def sim_body_pos(self, body: str) -> np.ndarray:
+        return np.array(self.env.sim.data.body_xpos[self.env.sim.model.body_name2id(body)])
+
+    def sim_body_mat(self, body: str) -> np.ndarray:
+        return np.array(self.env.sim.data.body_xmat[self.env.sim.model.body_name2id(body)]).reshape(3, 3)
+
+    def sim_site_pos(self, site: str) -> np.ndarray:
+        return np.array(self.env.sim.data.site_xpos[self.env.sim.model.site_name2id(site)])
+
+    @property
+    def eef_pos(self) -> np.ndarray:
+        return self._obs["robot0_eef_pos"].copy()
+
+    @property
+    def eef_mat(self) -> np.ndarray:
+        return geometry.quat_to_mat(self._obs["robot0_eef_quat"])
+
+    @property
+    def gripper_opening(self) -> float:
+        """Distance between the finger joints in metres (about 0.08 open, 0 closed)."""
+        qpos = self._obs["robot0_gripper_qpos"]
+        return float(qpos[0] - qpos[1])
+
+    def is_grasping(self, object_geoms: Any) -> bool:
+        return bool(self.env._check_grasp(gripper=self.env.robots[0].gripper, object_geoms=object_geoms))
+
+    # ----- task hooks -----
+    def is_success(self) -> bool:
+        return bool(self.env._check_success())
+
+    @abstractmethod
+    def stage(self) -> str:
+        """The current task stage (one of ``stages``) from privileged state."""
+
+    def textual_state(self) -> dict[str, list[int]]:
+        """Named integer vectors (cm, degrees) describing the scene, for the relabel prompt."""
+        angles = geometry.eef_angles(self.eef_mat)
+        return {"Robot Position": cm(self.eef_pos), "Robot Angles": deg(angles)}
+
+    def state_text(self) -> str:
+        """The textualized state as the paper prints it, one ``Name: [a b c]`` line per entry."""
+        return "\n".join(f"{name}: [{' '.join(str(v) for v in values)}]" for name, values in
+                         self.textual_state().items())
+
+    def task_text(self) -> str:
+        """The task paragraph of the LLM's context prompt: what the task is and its stages."""
+        lines = [self.description, "", "The task has the following stages:", ""]
+        lines += [f"{i}. {text}" for i, text in enumerate(self.stage_descriptions(), start=1)]
+        return "\n".join(lines)
+
+    def stage_descriptions(self) -> list[str]:
+        return [stage.replace("_", " ").capitalize() for stage in self.stages]
+
+    def env_args(self) -> dict[str, Any]:
+        """robomimic's ``env_args`` (env_name, env_type=1 for robosuite, env_kwargs)."""
+        kwargs = {k: v for k, v in self._kwargs.items() if k != "controller_configs"}
+        kwargs["controller_configs"] = self._kwargs["controller_configs"]
+        return {
+            "env_name": self.robosuite_env,
+            "env_type": 1,
+            "env_kwargs": json.loads(json.dumps(kwargs)),
+            "olaf": {"task": self.name, "config": asdict(self.config)},
+        }

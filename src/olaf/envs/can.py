@@ -1,0 +1,134 @@
+"""Pick Place Can: pick the can from the left bin and place it in its quadrant of the right bin."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from olaf.envs import geometry
+from olaf.envs.base import TaskEnv, cm
+from olaf.envs.expert import CLOSE, OPEN, ScriptedExpert
+
+
+class PickPlaceCan(TaskEnv):
+    name = "can"
+    robosuite_env = "PickPlaceCan"
+    default_horizon = 300
+    stages = ("approach", "grasp", "lift", "carry", "place")
+    description = (
+        "In this task, the robot must pick up a soda can from the bin in front of it and place it "
+        "in the marked quadrant of the bin on its left."
+    )
+    can_body = "Can_main"
+    target_index = 3  # the can's quadrant in robosuite's bin2 placements
+
+    def stage_descriptions(self) -> list[str]:
+        return [
+            "Approach: move the open gripper above the can.",
+            "Grasp: lower the gripper around the can and close it.",
+            "Lift: lift the can out of the bin.",
+            "Carry: move the can above its quadrant of the target bin.",
+            "Place: lower the can into the target bin and open the gripper.",
+        ]
+
+    @property
+    def can_pos(self) -> np.ndarray:
+        return self.sim_body_pos(self.can_body)
+
+    @property
+    def target_pos(self) -> np.ndarray:
+        """A point well inside the can's quadrant that the arm reaches comfortably.
+
+        The quadrant's centre is near the edge of the Panda's workspace, so we aim between
+        the centre and the quadrant's inner corner.
+        """
+        centre = np.array(self.env.target_bin_placements[self.target_index])
+        inner = np.array([self.env.bin2_pos[0], self.env.bin2_pos[1], centre[2]])
+        return inner + 0.5 * (centre - inner) + [0.01, 0.02, 0.0]
+
+    @property
+    def can_object(self) -> Any:
+        return self.env.objects[self.target_index]
+
+    def holding(self) -> bool:
+        return self.is_grasping(self.can_object)
+
+    def stage(self) -> str:
+        can, eef, target = self.can_pos, self.eef_pos, self.target_pos
+        if self.is_success():
+            return "place"
+        if self.holding():
+            lifted = can[2] > self.env.bin1_pos[2] + 0.12
+            near_target = np.linalg.norm((can - target)[:2]) < 0.08
+            if near_target:
+                return "place"
+            return "carry" if lifted else "lift"
+        close_xy = np.linalg.norm((eef - can)[:2]) < 0.03
+        return "grasp" if close_xy and eef[2] - can[2] < 0.06 else "approach"
+
+    def textual_state(self) -> dict[str, list[int]]:
+        state = super().textual_state()
+        state["Can Position"] = cm(self.can_pos)
+        state["Target Position"] = cm(self.target_pos)
+        state["Gripper Opening"] = [int(round(self.gripper_opening * 1000))]
+        return state
+
+    def text_units(self) -> str:
+        return "Positions are in cm, angles in degrees, the gripper opening in mm."
+
+
+class CanExpert(ScriptedExpert):
+    """Above the can, down, close, lift, carry above the target quadrant, lower, open, retreat."""
+
+    carry_height = 1.0
+
+    def first_phase(self) -> str:
+        return "approach"
+
+    def policy(self) -> np.ndarray:
+        env: PickPlaceCan = self.env  # type: ignore[assignment]
+        can, target = env.can_pos, env.target_pos
+        yaw = self.nearest_yaw(0.0, symmetry=4)
+        if self.phase == "approach":
+            goal = can + [0, 0, 0.08]
+            if self.near(goal, 0.015) and self.yaw_error(yaw) < 0.1:
+                self.goto("descend")
+            return self.servo(goal, yaw, OPEN)
+        if self.phase == "descend":
+            goal = can + [0, 0, 0.005]
+            if self.near(goal, 0.012) or self.phase_steps > 40:
+                self.goto("close")
+            return self.servo(goal, yaw, OPEN, max_speed=0.6)
+        if self.phase == "close":
+            if self.phase_steps >= 8:
+                self.goto("lift")
+            return self.servo(can + [0, 0, 0.005], yaw, CLOSE, jitter=False)
+        if self.phase == "lift":
+            goal = np.array([can[0], can[1], self.carry_height])
+            if not env.holding() and self.phase_steps > 10:
+                self.goto("approach")
+            elif env.eef_pos[2] > self.carry_height - 0.05:
+                self.goto("carry")
+            return self.servo(goal, yaw, CLOSE, jitter=False)
+        if self.phase == "carry":
+            goal = np.array([target[0], target[1], self.carry_height])
+            if not env.holding():
+                self.goto("approach")
+            elif self.near(goal, 0.02, axes=slice(0, 2)):
+                self.goto("lower")
+            return self.servo(goal, yaw, CLOSE)
+        if self.phase == "lower":
+            goal = np.array([target[0], target[1], target[2] + 0.12])
+            if self.near(goal, 0.02):
+                self.goto("release")
+            return self.servo(goal, yaw, CLOSE, max_speed=0.7)
+        if self.phase == "release":
+            if self.phase_steps >= 6:
+                self.goto("retreat")
+            return self.servo(env.eef_pos, yaw, OPEN, jitter=False)
+        goal = np.array([target[0], target[1], self.carry_height + 0.05])
+        return self.servo(goal, geometry.yaw_of(env.eef_mat), OPEN)
+
+
+

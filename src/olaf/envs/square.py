@@ -1,0 +1,179 @@
+"""Square: grasp the square nut by its handle and fit it over the square peg."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from olaf.envs import geometry
+from olaf.envs.base import TaskEnv, cm, deg
+from olaf.envs.expert import CLOSE, OPEN, ScriptedExpert
+
+
+class NutAssemblySquare(TaskEnv):
+    name = "square"
+    robosuite_env = "NutAssemblySquare"
+    default_horizon = 400
+    stages = ("approach", "grasp", "lift", "align", "insert")
+    description = (
+        "In this task, the robot must pick a square nut and place it on a rod. "
+        "The nut has a handle to be grasped."
+    )
+    nut_body = "SquareNut_main"
+
+    def stage_descriptions(self) -> list[str]:
+        return [
+            "Approach: move the open gripper above the nut's handle, turned to match the handle.",
+            "Grasp: lower the gripper onto the handle and close it.",
+            "Lift: lift the nut off the table.",
+            "Align: carry the nut above the peg and turn it to line up with the peg.",
+            "Insert: lower the nut over the peg and open the gripper.",
+        ]
+
+    @property
+    def table_z(self) -> float:
+        return float(self.env.table_offset[2])
+
+    @property
+    def nut(self) -> Any:
+        return self.env.nuts[0]
+
+    @property
+    def nut_pos(self) -> np.ndarray:
+        return self.sim_body_pos(self.nut_body)
+
+    @property
+    def nut_yaw(self) -> float:
+        return geometry.yaw_of(self.sim_body_mat(self.nut_body))
+
+    @property
+    def handle_pos(self) -> np.ndarray:
+        return self.sim_site_pos("SquareNut_handle_site")
+
+    @property
+    def peg_pos(self) -> np.ndarray:
+        return np.array(self.env.sim.data.body_xpos[self.env.peg1_body_id])
+
+    def holding(self) -> bool:
+        return self.is_grasping(self.nut)
+
+    def nut_peg_yaw_error(self) -> float:
+        """How far the nut is turned from fitting the peg (the fit repeats every 90 degrees)."""
+        return abs(geometry.wrap_angle(self.nut_yaw, math.pi / 2))
+
+    def stage(self) -> str:
+        if self.is_success():
+            return "insert"
+        nut, peg = self.nut_pos, self.peg_pos
+        if self.holding():
+            if nut[2] < self.table_z + 0.03:
+                return "lift"
+            if np.linalg.norm((nut - peg)[:2]) < 0.02 and self.nut_peg_yaw_error() < 0.15:
+                return "insert"
+            return "align"
+        eef, handle = self.eef_pos, self.handle_pos
+        if np.linalg.norm((eef - handle)[:2]) < 0.02 and eef[2] - handle[2] < 0.05:
+            return "grasp"
+        return "approach"
+
+    def textual_state(self) -> dict[str, list[int]]:
+        state = super().textual_state()
+        state["Handle Position"] = cm(self.handle_pos)
+        state["Handle Angles"] = deg(np.array([0.0, 0.0, self.nut_yaw]))
+        state["Nut Position"] = cm(self.nut_pos)
+        state["Peg Position"] = cm(self.peg_pos)
+        state["Gripper Opening"] = [int(round(self.gripper_opening * 1000))]
+        return state
+
+
+class SquareExpert(ScriptedExpert):
+    """Turn across the handle, grasp it, lift, carry over the peg turned to fit, lower, open."""
+
+    carry_height = 0.97
+
+    def first_phase(self) -> str:
+        return "approach"
+
+    def grasp_yaw(self, env: NutAssemblySquare) -> float:
+        # The finger axis must cross the handle: the gripper's x axis points along the handle.
+        along = env.handle_pos - env.nut_pos
+        return self.nearest_yaw(math.atan2(along[1], along[0]), symmetry=2)
+
+    def place_turn(self, env: NutAssemblySquare) -> float:
+        """The nut turn (radians) that fits the peg with the handle toward the robot.
+
+        Chosen once per carry: the smallest of the turns that fit and leave the gripper no
+        further from the robot than the peg (beyond it the arm runs out of reach).
+        """
+        base = -geometry.wrap_angle(env.nut_yaw, math.pi / 2)
+        offset = env.eef_pos - env.nut_pos
+        gripper_yaw = geometry.yaw_of(env.eef_mat)
+        candidates = [base + k * math.pi / 2 for k in range(-2, 3)]
+        reachable = [t for t in candidates if abs(geometry.wrap_angle(gripper_yaw + t)) < 0.6 * math.pi]
+        near = [t for t in reachable if (geometry.rot_z(t) @ offset)[0] < 0.02]
+        return min(near or reachable or candidates, key=abs)
+
+    def place_goal(self, env: NutAssemblySquare, height: float) -> tuple[np.ndarray, float]:
+        """Gripper pose that puts the nut's centre above the peg, turned to fit it."""
+        turn = -geometry.wrap_angle(env.nut_yaw - self.memory["nut_yaw_goal"], 2 * math.pi)
+        gripper_yaw = geometry.yaw_of(env.eef_mat) + turn
+        offset = geometry.rot_z(turn) @ (env.eef_pos - env.nut_pos)
+        goal = env.peg_pos + offset
+        goal[2] = height
+        return goal, gripper_yaw
+
+    def grasp_point(self, env: NutAssemblySquare) -> np.ndarray:
+        """A point on the handle a little toward its free end, so the fingers clear the nut."""
+        along = env.handle_pos - env.nut_pos
+        along[2] = 0.0
+        return env.handle_pos + 0.012 * along / max(np.linalg.norm(along), 1e-6)
+
+    def policy(self) -> np.ndarray:
+        env: NutAssemblySquare = self.env  # type: ignore[assignment]
+        handle = self.grasp_point(env)
+        if self.phase == "approach":
+            yaw = self.grasp_yaw(env)
+            self.memory["yaw"] = yaw
+            goal = handle + [0, 0, 0.08]
+            if self.near(goal, 0.012) and self.yaw_error(yaw) < 0.05:
+                self.goto("descend")
+            return self.servo(goal, yaw, OPEN)
+        if self.phase == "descend":
+            yaw = self.grasp_yaw(env)
+            goal = handle + [0, 0, 0.003]
+            if self.near(goal, 0.01) or self.phase_steps > 40:
+                self.goto("close")
+            return self.servo(goal, yaw, OPEN, max_speed=0.6)
+        if self.phase == "close":
+            if self.phase_steps >= 15:
+                self.goto("lift")
+            return self.servo(handle + [0, 0, 0.003], self.memory["yaw"], CLOSE, jitter=False)
+        if self.phase == "lift":
+            if not env.holding() and self.phase_steps > 10:
+                self.goto("approach")
+            elif env.eef_pos[2] > self.carry_height - 0.03:
+                self.memory["nut_yaw_goal"] = env.nut_yaw + self.place_turn(env)
+                self.goto("align")
+            goal = np.array([handle[0], handle[1], self.carry_height])
+            return self.servo(goal, None, CLOSE, jitter=False)
+        if self.phase == "align":
+            goal, yaw = self.place_goal(env, self.carry_height)
+            if not env.holding():
+                self.goto("approach")
+            elif (np.linalg.norm((env.nut_pos - env.peg_pos)[:2]) < 0.006
+                  and env.nut_peg_yaw_error() < 0.05):
+                self.goto("lower")
+            return self.servo(goal, yaw, CLOSE, max_speed=0.8, max_turn=0.3, jitter=False)
+        if self.phase == "lower":
+            goal, yaw = self.place_goal(env, env.table_z + 0.06)
+            goal[2] = env.eef_pos[2] + (env.table_z + 0.02 - env.nut_pos[2])
+            if env.nut_pos[2] < env.table_z + 0.035 or self.phase_steps > 80:
+                self.goto("release")
+            return self.servo(goal, yaw, CLOSE, max_speed=0.5, max_turn=0.3, jitter=False)
+        if self.phase == "release":
+            if self.phase_steps >= 6:
+                self.goto("retreat")
+            return self.servo(env.eef_pos, None, OPEN, jitter=False)
+        return self.servo(env.eef_pos + [0, 0, 0.05], None, OPEN, jitter=False)
