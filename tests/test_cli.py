@@ -1,0 +1,56 @@
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from olaf.cli import main
+
+
+def _run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "olaf.cli", *args], capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--task", "cup", "--n", "2"], "unknown task 'cup'; known: can, coffee, square, threading"),
+        (["--task", "can", "--n", "0"], "argument --n: must be >= 1, got 0"),
+        (["--task", "can", "--n", "2", "--noise", "3"], "noise must be in [0, 1], got 3.0"),
+    ],
+)
+def test_collect_bad_arguments_give_one_clear_line(args: list[str], message: str, tmp_path: Path) -> None:
+    result = _run("collect-demos", *args, "--out", str(tmp_path / "x.hdf5"))
+    assert result.returncode == 2
+    assert message in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "x.hdf5").exists()
+
+
+def test_unwritable_and_existing_outputs(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    assert main(["collect-demos", "--task", "can", "--n", "1", "--out", str(tmp_path / "no" / "x.hdf5")]) == 2
+    assert "directory" in capsys.readouterr().err
+    existing = tmp_path / "x.hdf5"
+    existing.write_bytes(b"keep me")
+    assert main(["collect-demos", "--task", "can", "--n", "1", "--out", str(existing)]) == 2
+    assert "already exists; pass --overwrite" in capsys.readouterr().err
+    assert existing.read_bytes() == b"keep me"
+
+
+def test_validate_command_exit_codes(can_demos: Path, tmp_path: Path) -> None:
+    ok = _run("validate", str(can_demos))
+    assert ok.returncode == 0 and "OK: 2 episodes" in ok.stdout
+    bad = tmp_path / "bad.hdf5"
+    bad.write_bytes(b"not hdf5 at all")
+    result = _run("validate", str(bad))
+    assert result.returncode == 2
+    assert "not a readable HDF5 file" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_collect_demos_end_to_end(tmp_path: Path) -> None:
+    out = tmp_path / "demos.hdf5"
+    result = _run("collect-demos", "--task", "square", "--n", "2", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    assert "wrote 2 demos" in result.stdout
+    assert _run("validate", str(out)).returncode == 0
