@@ -30,19 +30,22 @@ def _time_steps(step, steps: int, seed: int = 0) -> float:
 
 
 def step_times(task: str, cameras: bool, steps: int) -> tuple[float, float]:
+    """ms/step for the wrapper, then for raw robosuite (one env alive at a time: two offscreen
+    GL contexts in one process would render into whichever was made current last)."""
     ours = make_env(task, cameras=cameras)
     ours.reset(seed=0)
     kwargs = dict(ours._kwargs)
+    scene_cls = type(ours.env)
+    _time_steps(ours.step, 10)
+    ms_ours = _time_steps(ours.step, steps)
+    ours.close()
     if ours.robosuite_env in robosuite.ALL_ENVIRONMENTS:
         raw = robosuite.make(ours.robosuite_env, **kwargs)
     else:  # our authored tasks: the same robosuite env class, without the olaf wrapper
-        raw = type(ours.env)(success_fn=None, **kwargs)
+        raw = scene_cls(success_fn=None, **kwargs)
     raw.reset()
-    _time_steps(ours.step, 10)
     _time_steps(raw.step, 10)
-    ms_ours = _time_steps(ours.step, steps)
     ms_raw = _time_steps(raw.step, steps)
-    ours.close()
     raw.close()
     return ms_ours, ms_raw
 

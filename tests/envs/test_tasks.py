@@ -99,3 +99,15 @@ def test_camera_observations_are_upright_84x84() -> None:
     flipped = env.env._get_observations(force_update=True)["agentview_image"].astype(float).mean(axis=2)
     np.testing.assert_array_equal(image, flipped[::-1])
     env.close()
+
+
+def test_two_camera_envs_in_one_process_render_their_own_scenes() -> None:
+    first = make_env("can", cameras=True)
+    alone = first.reset(seed=0)["agentview_image"].copy()
+    second = make_env("square", cameras=True)
+    second.reset(seed=0)
+    again = first.reset(seed=0)["agentview_image"]
+    np.testing.assert_array_equal(alone, again)
+    assert not np.array_equal(again, second.obs["agentview_image"])
+    first.close()
+    second.close()

@@ -146,6 +146,7 @@ class TaskEnv(ABC):
         if seed is not None:
             # robosuite's samplers hold a reference to env.rng: reseed it in place.
             self.env.rng.bit_generator.state = np.random.default_rng(seed).bit_generator.state
+        self._activate_renderer()
         raw = self.env.reset()
         self.t = 0
         self._obs = self._convert_obs(raw)
@@ -157,6 +158,7 @@ class TaskEnv(ABC):
             raise ValueError(f"action must have shape ({ACTION_DIM},), got {action.shape}")
         if not np.all(np.isfinite(action)):
             raise ValueError(f"action must be finite, got {action}")
+        self._activate_renderer()
         raw, reward, _, _ = self.env.step(np.clip(action, -1.0, 1.0))
         self.t += 1
         self._obs = self._convert_obs(raw)
@@ -168,6 +170,12 @@ class TaskEnv(ABC):
             success=success,
             stage=self.stage(),
         )
+
+    def _activate_renderer(self) -> None:
+        """Make this env's GL context current: with several camera envs in one process, each
+        would otherwise render into whichever context was made current last."""
+        if self.config.cameras:
+            self.env.sim._render_context_offscreen.gl_ctx.make_current()
 
     def _convert_obs(self, raw: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         obs = {
@@ -198,6 +206,7 @@ class TaskEnv(ABC):
             raise OlafError(f"state has shape {state.shape}, this task's states have shape {expected}")
         self.env.sim.set_state_from_flattened(state)
         self.env.sim.forward()
+        self._activate_renderer()
         self._obs = self._convert_obs(self.env._get_observations(force_update=True))
         return self._obs
 
