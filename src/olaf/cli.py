@@ -46,6 +46,53 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def _parse_overrides(pairs: list[str]) -> dict:
+    """``key=value`` pairs, values parsed as JSON where they can be (numbers, lists, booleans)."""
+    import json
+
+    overrides = {}
+    for pair in pairs:
+        if "=" not in pair:
+            raise OlafError(f"--set expects key=value, got {pair!r}")
+        key, value = pair.split("=", 1)
+        try:
+            overrides[key] = json.loads(value)
+        except json.JSONDecodeError:
+            overrides[key] = value
+    return overrides
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from olaf.train import TrainConfig, train
+
+    config = TrainConfig(
+        data=args.data, data_weights=args.data_weight, policy=args.policy, preset=args.preset,
+        policy_overrides=_parse_overrides(args.set), epochs=args.epochs, steps_per_epoch=args.steps_per_epoch,
+        seed=args.seed, weighting=args.weighting, eval_every=args.eval_every, eval_n=args.eval_n,
+        eval_workers=args.workers, threads=args.threads,
+    )
+    metrics = train(config, args.out, resume=args.resume, overwrite=args.overwrite)
+    summary = {k: v for k, v in metrics.items() if k not in ("epochs", "evals")}
+    print(f"done: {args.out} (last loss {metrics['epochs'][-1]['loss']:.4f}) {summary}")
+    return 0
+
+
+def _cmd_eval(args: argparse.Namespace) -> int:
+    import json
+
+    from olaf.evaluate import evaluate
+
+    result = evaluate(args.policy, args.task, n=args.n, seed=args.seed, workers=args.workers,
+                      video_dir=args.video, videos=args.videos)
+    print(result.text())
+    for path in result.videos:
+        print(f"video: {path}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result.to_dict(), f, indent=2)
+    return 0
+
+
 def _cmd_tasks(args: argparse.Namespace) -> int:
     from olaf.envs import TASKS
 
@@ -74,6 +121,37 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("validate", help="check dataset files and name what is wrong")
     p.add_argument("files", nargs="+", help="HDF5 dataset files")
     p.set_defaults(func=_cmd_validate)
+
+    p = sub.add_parser("train", help="behaviour cloning on one or more datasets")
+    p.add_argument("--data", action="append", required=True, help="HDF5 dataset (repeat for several)")
+    p.add_argument("--data-weight", action="append", type=float, help="weight of each --data, in order")
+    p.add_argument("--policy", default="transformer-gmm", help="mlp-gmm or transformer-gmm (default)")
+    p.add_argument("--preset", default="cpu", help="cpu (default; small, for this kind of machine) or gpu (the paper's)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a policy setting")
+    p.add_argument("--out", required=True, help="run folder")
+    p.add_argument("--epochs", type=_positive_int, default=50)
+    p.add_argument("--steps-per-epoch", type=_positive_int, default=500)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--weighting", default="sampling", choices=["sampling", "loss"],
+                   help="apply sample weights by sampling (default) or by scaling the loss")
+    p.add_argument("--eval-every", type=int, default=0, help="evaluate every k epochs (0: never)")
+    p.add_argument("--eval-n", type=_positive_int, default=50, help="rollouts per evaluation")
+    p.add_argument("--workers", type=_positive_int, default=1, help="rollout processes")
+    p.add_argument("--threads", type=_positive_int, default=1, help="torch threads for training")
+    p.add_argument("--resume", action="store_true", help="continue the run in --out from last.pt")
+    p.add_argument("--overwrite", action="store_true", help="replace the run in --out")
+    p.set_defaults(func=_cmd_train)
+
+    p = sub.add_parser("eval", help="success rate of a policy over seeded rollouts")
+    p.add_argument("--policy", required=True, help="checkpoint file or run folder")
+    p.add_argument("--task", help="task (default: the one the policy was trained for)")
+    p.add_argument("--n", type=_positive_int, default=50, help="rollouts (default 50)")
+    p.add_argument("--seed", type=int, default=100_000, help="first rollout seed")
+    p.add_argument("--workers", type=_positive_int, default=1, help="rollout processes")
+    p.add_argument("--video", metavar="DIR", help="write MP4s of the first rollouts to DIR")
+    p.add_argument("--videos", type=int, default=3, help="how many rollouts to record (default 3)")
+    p.add_argument("--json", metavar="FILE", help="also write the result as JSON")
+    p.set_defaults(func=_cmd_eval)
 
     p = sub.add_parser("tasks", help="list the tasks")
     p.set_defaults(func=_cmd_tasks)

@@ -1,0 +1,143 @@
+"""Success rate of a policy over seeded rollouts, in parallel processes, with optional MP4s."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from olaf.envs import make_env
+from olaf.envs.base import EnvConfig, TaskEnv
+from olaf.errors import OlafError
+from olaf.policies.base import BCPolicy, is_image_key
+from olaf.policies.checkpoint import PolicyInfo, load_policy
+from olaf.policies.runner import PolicyRunner
+
+EVAL_SEED_BASE = 100_000  # evaluation episodes never reuse the seeds demos are collected with
+
+
+@dataclass
+class EvalResult:
+    task: str
+    n: int
+    successes: int
+    mean_length: float
+    seconds: float
+    episodes: list[dict[str, Any]] = field(default_factory=list)
+    videos: list[str] = field(default_factory=list)
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / max(self.n, 1)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**asdict(self), "success_rate": self.success_rate}
+
+    def text(self) -> str:
+        return (f"{self.task}: success {self.successes}/{self.n} = {self.success_rate:.1%}, "
+                f"mean length {self.mean_length:.0f} steps ({self.seconds:.0f} s)")
+
+
+def check_task(info: PolicyInfo, task: str) -> None:
+    if info.task != task:
+        raise OlafError(f"the policy was trained for task {info.task!r}, not {task!r}")
+
+
+def make_eval_env(policy: BCPolicy, task: str, horizon: int | None, video: bool) -> TaskEnv:
+    cameras = video or any(is_image_key(k) for k in policy.config.obs_keys)
+    return make_env(EnvConfig(task=task, horizon=horizon, cameras=cameras))
+
+
+def rollout(env: TaskEnv, runner: PolicyRunner, seed: int, frames: list[np.ndarray] | None = None) -> dict[str, Any]:
+    """One seeded episode; the policy's sampling is seeded by the same seed."""
+    obs = env.reset(seed=seed)
+    runner.reset(seed)
+    runner.check_obs(obs)
+    result = None
+    for _ in range(env.horizon):
+        result = env.step(runner.act(obs))
+        obs = result.obs
+        if frames is not None:
+            frames.append(obs["agentview_image"])
+        if result.done:
+            break
+    return {"seed": seed, "success": bool(result and result.success), "length": env.t,
+            "final_stage": result.stage if result else env.stages[0]}
+
+
+def _write_video(path: Path, frames: list[np.ndarray], fps: int = 20) -> None:
+    try:
+        import imageio.v2 as imageio
+    except ImportError:
+        raise OlafError("writing videos needs the 'video' extra: pip install 'olaf[video]'") from None
+    imageio.mimwrite(path, [np.repeat(np.repeat(f, 3, 0), 3, 1) for f in frames], fps=fps,
+                     macro_block_size=1)
+
+
+def _run_seeds(policy: BCPolicy, task: str, seeds: list[int], horizon: int | None, video_dir: str | None,
+               video_seeds: set[int], progress: bool) -> tuple[list[dict[str, Any]], list[str]]:
+    env = make_eval_env(policy, task, horizon, video_dir is not None)
+    runner = PolicyRunner(policy)
+    episodes, videos = [], []
+    for seed in tqdm(seeds, desc=f"eval {task}", unit="ep", disable=not progress, leave=False):
+        frames: list[np.ndarray] | None = [] if seed in video_seeds else None
+        episodes.append(rollout(env, runner, seed, frames))
+        if frames:
+            path = Path(video_dir) / f"{task}_seed{seed}_{'success' if episodes[-1]['success'] else 'fail'}.mp4"
+            _write_video(path, frames)
+            videos.append(str(path))
+    env.close()
+    return episodes, videos
+
+
+def _worker(args: tuple) -> tuple[list[dict[str, Any]], list[str]]:
+    checkpoint, task, seeds, horizon, video_dir, video_seeds = args
+    torch.set_num_threads(1)
+    policy, _ = load_policy(checkpoint)
+    return _run_seeds(policy, task, seeds, horizon, video_dir, video_seeds, progress=False)
+
+
+def evaluate(checkpoint: str | Path, task: str | None = None, n: int = 50, seed: int = EVAL_SEED_BASE,
+             horizon: int | None = None, workers: int = 1, video_dir: str | Path | None = None,
+             videos: int = 3, progress: bool = True) -> EvalResult:
+    """Roll out the checkpoint's policy on ``n`` seeds (``seed``..``seed+n-1``).
+
+    The result does not depend on ``workers``: each episode is seeded by its own seed.
+    """
+    if n < 1:
+        raise OlafError(f"n must be >= 1, got {n}")
+    if workers < 1:
+        raise OlafError(f"workers must be >= 1, got {workers}")
+    policy, info = load_policy(checkpoint)
+    task = task or info.task
+    check_task(info, task)
+    seeds = list(range(seed, seed + n))
+    video_seeds = set(seeds[:videos]) if video_dir is not None else set()
+    if video_dir is not None:
+        Path(video_dir).mkdir(parents=True, exist_ok=True)
+    start = time.time()
+    vdir = None if video_dir is None else str(video_dir)
+    if workers == 1:
+        episodes, written = _run_seeds(policy, task, seeds, horizon, vdir, video_seeds, progress)
+    else:
+        chunks = [seeds[i::workers] for i in range(workers)]
+        jobs = [(str(checkpoint), task, c, horizon, vdir, video_seeds) for c in chunks if c]
+        with mp.get_context("spawn").Pool(len(jobs)) as pool:
+            parts = pool.map(_worker, jobs)
+        episodes = sorted((e for part, _ in parts for e in part), key=lambda e: e["seed"])
+        written = sorted(v for _, vs in parts for v in vs)
+    return EvalResult(
+        task=task,
+        n=n,
+        successes=sum(e["success"] for e in episodes),
+        mean_length=float(np.mean([e["length"] for e in episodes])),
+        seconds=time.time() - start,
+        episodes=episodes,
+        videos=written,
+    )

@@ -1,0 +1,47 @@
+"""Gaussian-mixture action head, as robomimic's GMM policies use (5 modes by default).
+
+Means are squashed into the action bounds with tanh, scales are softplus plus a floor; training
+maximises the mixture's log-likelihood. At evaluation the scales are shrunk to ``low_noise``
+(robomimic's ``low_noise_eval``): the action is essentially the mean of a sampled mode.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import distributions as D
+from torch import nn
+
+
+class GMMHead(nn.Module):
+    def __init__(self, in_dim: int, action_dim: int, num_modes: int = 5, min_std: float = 1e-4,
+                 low_noise: float = 1e-4) -> None:
+        super().__init__()
+        self.action_dim = action_dim
+        self.num_modes = num_modes
+        self.min_std = min_std
+        self.low_noise = low_noise
+        self.mean = nn.Linear(in_dim, num_modes * action_dim)
+        self.scale = nn.Linear(in_dim, num_modes * action_dim)
+        self.logits = nn.Linear(in_dim, num_modes)
+
+    def distribution(self, features: torch.Tensor, low_noise: bool = False) -> D.Distribution:
+        shape = (*features.shape[:-1], self.num_modes, self.action_dim)
+        means = torch.tanh(self.mean(features).reshape(shape))
+        if low_noise:
+            scales = torch.full_like(means, self.low_noise)
+        else:
+            scales = F.softplus(self.scale(features).reshape(shape)) + self.min_std
+        components = D.Independent(D.Normal(means, scales), 1)
+        return D.MixtureSameFamily(D.Categorical(logits=self.logits(features)), components)
+
+    def sample(self, features: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
+        """A low-noise sample: a mode drawn by its weight (with ``generator``), then its mean."""
+        shape = (*features.shape[:-1], self.num_modes, self.action_dim)
+        means = torch.tanh(self.mean(features).reshape(shape))
+        probs = torch.softmax(self.logits(features), dim=-1).reshape(-1, self.num_modes)
+        modes = torch.multinomial(probs, 1, generator=generator).reshape(features.shape[:-1])
+        index = modes[..., None, None].expand(*modes.shape, 1, self.action_dim)
+        chosen = torch.gather(means, -2, index).squeeze(-2)
+        noise = torch.randn(chosen.shape, generator=generator) * self.low_noise
+        return (chosen + noise).clamp(-1.0, 1.0)

@@ -1,0 +1,194 @@
+"""Behaviour cloning on one or more datasets, with per-sample weights, evaluation and resume.
+
+A run folder holds ``config.json`` (everything needed to reproduce it), ``last.pt`` (resumable),
+``epoch_<k>.pt`` at each evaluation, and ``metrics.json`` (loss per epoch, success per eval,
+best and last). Each epoch's randomness (batch sampling, crops, dropout) comes from a generator
+seeded by (seed, epoch), so a run resumed from ``last.pt`` reaches the same weights as one that
+never stopped.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from olaf.data.sequence import SequenceDataset
+from olaf.errors import OlafError
+from olaf.policies import POLICY_CONFIGS
+from olaf.policies.base import BCPolicy, Normalization
+from olaf.policies.checkpoint import build_policy, read_checkpoint, save_checkpoint
+
+WEIGHTINGS = ("sampling", "loss")
+
+
+@dataclass
+class TrainConfig:
+    data: list[str] = field(default_factory=list)
+    data_weights: list[float] | None = None
+    policy: str = "transformer-gmm"
+    preset: str = "cpu"
+    policy_overrides: dict[str, Any] = field(default_factory=dict)
+    epochs: int = 50
+    steps_per_epoch: int = 500
+    seed: int = 0
+    weighting: str = "sampling"
+    eval_every: int = 0
+    eval_n: int = 50
+    eval_workers: int = 1
+    eval_horizon: int | None = None
+    threads: int = 1
+
+    def __post_init__(self) -> None:
+        POLICY_CONFIGS.check(self.policy)
+        if not self.data:
+            raise ValueError("data must name at least one dataset")
+        if self.data_weights is not None and len(self.data_weights) != len(self.data):
+            raise ValueError("data_weights must give one weight per dataset")
+        for name in ("epochs", "steps_per_epoch", "eval_n", "eval_workers", "threads"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.eval_every < 0:
+            raise ValueError(f"eval_every must be >= 0 (0: no evaluation), got {self.eval_every}")
+        if self.weighting not in WEIGHTINGS:
+            raise ValueError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
+        self.policy_config()  # fail early on a bad preset or override
+
+    def policy_config(self) -> Any:
+        return POLICY_CONFIGS.load(self.policy).preset(self.preset, **self.policy_overrides)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
+        unknown = set(data) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"unknown TrainConfig keys: {sorted(unknown)}")
+        return cls(**data)
+
+
+def _epoch_generator(seed: int, epoch: int) -> torch.Generator:
+    return torch.Generator().manual_seed(seed * 1_000_003 + epoch)
+
+
+def sample_indices(weights: np.ndarray, count: int, weighting: str, generator: torch.Generator) -> np.ndarray:
+    """Sample indices: by weight (``sampling``) or uniformly over samples of non-zero weight
+    (``loss``, where the weights then scale each sample's loss). Zero weight never appears."""
+    w = torch.as_tensor(weights, dtype=torch.float64)
+    if float(w.sum()) <= 0:
+        raise OlafError("every sample has weight 0: nothing to train on")
+    probs = w if weighting == "sampling" else (w > 0).double()
+    return torch.multinomial(probs, count, replacement=True, generator=generator).numpy()
+
+
+def _to_torch(obs: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
+    return {k: torch.as_tensor(v) for k, v in obs.items()}
+
+
+def train_epoch(policy: BCPolicy, optimizer: torch.optim.Optimizer, data: SequenceDataset,
+                config: TrainConfig, epoch: int, progress: bool = True) -> float:
+    generator = _epoch_generator(config.seed, epoch)
+    torch.manual_seed(config.seed * 1_000_003 + epoch)  # dropout
+    batch_size = policy.config.batch_size
+    indices = sample_indices(data.weights, config.steps_per_epoch * batch_size, config.weighting, generator)
+    policy.train()
+    losses = []
+    bar = tqdm(range(config.steps_per_epoch), desc=f"epoch {epoch}", unit="step", disable=not progress,
+               leave=False)
+    for step in bar:
+        batch = indices[step * batch_size:(step + 1) * batch_size]
+        obs, actions, weights = data.batch(batch)
+        nll = policy.nll(_to_torch(obs), torch.as_tensor(actions), generator)
+        if config.weighting == "loss":
+            w = torch.as_tensor(weights, dtype=nll.dtype)
+            loss = (nll * w).sum() / w.sum()
+        else:
+            loss = nll.mean()
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        losses.append(float(loss.detach()))
+        if step % 20 == 0:
+            bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}")
+    return float(np.mean(losses))
+
+
+def _write_json(path: Path, data: Any) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2))
+    os.replace(tmp, path)
+
+
+def _summary(evals: list[dict[str, Any]]) -> dict[str, Any]:
+    if not evals:
+        return {}
+    best = max(evals, key=lambda e: (e["success_rate"], -e["epoch"]))
+    return {"best_success_rate": best["success_rate"], "best_epoch": best["epoch"],
+            "last_success_rate": evals[-1]["success_rate"], "last_epoch": evals[-1]["epoch"]}
+
+
+def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite: bool = False,
+          progress: bool = True) -> dict[str, Any]:
+    """Train (or resume) a run in ``out``; returns the metrics written to ``metrics.json``."""
+    from olaf.evaluate import evaluate
+
+    out = Path(out)
+    last = out / "last.pt"
+    if out.exists() and any(out.iterdir()) and not (resume or overwrite):
+        raise OlafError(f"{out} already holds a run; pass --resume to continue it or --overwrite to replace it")
+    if resume and last.exists():
+        saved = TrainConfig.from_dict(json.loads((out / "config.json").read_text()))
+        if asdict(saved) != asdict(config):
+            raise OlafError(f"{out}/config.json differs from this run's config; resume with the same arguments")
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(config.threads)
+    policy_config = config.policy_config()
+    data = SequenceDataset(config.data, policy_config.obs_keys, policy_config.history, config.data_weights)
+    norm = Normalization.fit(data.obs)
+    torch.manual_seed(config.seed)
+    policy = build_policy(config.policy, asdict(policy_config), data.obs_shapes, norm)
+    optimizer = torch.optim.Adam(policy.parameters(), lr=policy_config.lr, weight_decay=policy_config.weight_decay)
+    metrics: dict[str, Any] = {"epochs": [], "evals": []}
+    start_epoch = 1
+    if resume and last.exists():
+        payload = read_checkpoint(last)
+        policy.load_state_dict(payload["state_dict"])
+        optimizer.load_state_dict(payload["train_state"]["optimizer"])
+        metrics = payload["train_state"]["metrics"]
+        start_epoch = payload["train_state"]["epoch"] + 1
+    _write_json(out / "config.json", asdict(config))
+    assert data.task is not None and data.env_args is not None
+    n_params = sum(p.numel() for p in policy.parameters())
+    if progress:
+        print(f"train {config.policy} ({config.preset}, {n_params / 1e6:.2f}M parameters) on {len(data)} samples "
+              f"from {len(config.data)} dataset(s), task {data.task}, epochs {start_epoch}-{config.epochs}")
+    for epoch in range(start_epoch, config.epochs + 1):
+        t0 = time.time()
+        loss = train_epoch(policy, optimizer, data, config, epoch, progress)
+        metrics["epochs"].append({"epoch": epoch, "loss": loss, "seconds": time.time() - t0})
+        state = {"optimizer": optimizer.state_dict(), "epoch": epoch, "metrics": metrics}
+        save_checkpoint(last, policy, data.task, data.env_args, train_state=state)
+        line = f"epoch {epoch}/{config.epochs}: loss {loss:.4f} ({time.time() - t0:.1f} s)"
+        if config.eval_every and (epoch % config.eval_every == 0 or epoch == config.epochs):
+            ckpt = out / f"epoch_{epoch}.pt"
+            save_checkpoint(ckpt, policy, data.task, data.env_args)
+            result = evaluate(ckpt, data.task, n=config.eval_n, workers=config.eval_workers,
+                              horizon=config.eval_horizon, progress=progress)
+            metrics["evals"].append({"epoch": epoch, "success_rate": result.success_rate,
+                                     "successes": result.successes, "n": result.n})
+            metrics.update(_summary(metrics["evals"]))
+            state["metrics"] = metrics
+            save_checkpoint(last, policy, data.task, data.env_args, train_state=state)
+            line += f"; success {result.successes}/{result.n} = {result.success_rate:.0%}"
+        _write_json(out / "metrics.json", metrics)
+        if progress:
+            tqdm.write(line)
+    if not math.isfinite(metrics["epochs"][-1]["loss"]):
+        raise OlafError(f"training diverged (loss {metrics['epochs'][-1]['loss']}); lower the learning rate")
+    return metrics
