@@ -15,3 +15,15 @@ def can_demos(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("demos") / "can.hdf5"
     collect_demos(CollectConfig(task="can", n=2, seed=0), path, progress=False)
     return path
+
+
+@pytest.fixture(scope="session")
+def can_policy(can_demos: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A tiny MLP-GMM trained briefly on the Can demos (a run folder)."""
+    from olaf.train import TrainConfig, train
+
+    out = tmp_path_factory.mktemp("runs") / "can_mlp"
+    config = TrainConfig(data=[str(can_demos)], policy="mlp-gmm", preset="cpu",
+                         policy_overrides={"hidden": [64, 64]}, epochs=1, steps_per_epoch=30)
+    train(config, out, progress=False)
+    return out

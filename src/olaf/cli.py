@@ -93,6 +93,29 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_pretrain(args: argparse.Namespace) -> int:
+    from olaf.pretrain import pretrain
+
+    overrides = {k: v for k, v in (("demos", args.demos), ("noise", args.noise), ("jitter", args.jitter),
+                                   ("epochs", args.epochs)) if v is not None}
+    metrics = pretrain(args.task, args.out, seed=args.seed, eval_n=args.eval_n, workers=args.workers,
+                       overwrite=args.overwrite, **overrides)
+    if metrics.get("evals"):
+        print(f"pretrained {args.task} policy in {args.out}/policy: success {metrics['last_success_rate']:.0%}")
+    return 0
+
+
+def _cmd_interact(args: argparse.Namespace) -> int:
+    from olaf.interact import InteractConfig, interact
+
+    config = InteractConfig(task=args.task, policy=args.policy, user=args.user, feedback=args.feedback, n=args.n,
+                            intervene=args.intervene, k=args.k, seed=args.seed, max_stops=args.max_stops,
+                            vague_rate=args.vague_rate, wrong_rate=args.wrong_rate)
+    summary = interact(config, args.out, overwrite=args.overwrite)
+    print(summary.text())
+    return 130 if summary.interrupted else 0
+
+
 def _cmd_tasks(args: argparse.Namespace) -> int:
     from olaf.envs import TASKS
 
@@ -126,7 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data", action="append", required=True, help="HDF5 dataset (repeat for several)")
     p.add_argument("--data-weight", action="append", type=float, help="weight of each --data, in order")
     p.add_argument("--policy", default="transformer-gmm", help="mlp-gmm or transformer-gmm (default)")
-    p.add_argument("--preset", default="cpu", help="cpu (default; small, for this kind of machine) or gpu (the paper's)")
+    p.add_argument("--preset", default="cpu", help="cpu (default; small, for this machine) or gpu (the paper's)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a policy setting")
     p.add_argument("--out", required=True, help="run folder")
     p.add_argument("--epochs", type=_positive_int, default=50)
@@ -152,6 +175,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--videos", type=int, default=3, help="how many rollouts to record (default 3)")
     p.add_argument("--json", metavar="FILE", help="also write the result as JSON")
     p.set_defaults(func=_cmd_eval)
+
+    p = sub.add_parser("pretrain", help="demos + BC with the task's calibrated defaults (30-75%% success)")
+    p.add_argument("--task", required=True)
+    p.add_argument("--out", required=True, help="folder for demos.hdf5 and policy/")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--demos", type=_positive_int, help="override the task's demo count")
+    p.add_argument("--noise", type=float, help="override the task's demo noise")
+    p.add_argument("--jitter", type=float, help="override the task's demo jitter")
+    p.add_argument("--epochs", type=_positive_int, help="override the training epochs")
+    p.add_argument("--eval-n", type=int, default=50, help="rollouts to evaluate the result (0: none)")
+    p.add_argument("--workers", type=_positive_int, default=1)
+    p.add_argument("--overwrite", action="store_true")
+    p.set_defaults(func=_cmd_pretrain)
+
+    p = sub.add_parser("interact", help="run a policy with a user who stops and corrects it")
+    p.add_argument("--task", required=True)
+    p.add_argument("--policy", required=True, help="checkpoint file or run folder")
+    p.add_argument("--user", default="simulated", help="who corrects the robot (default simulated)")
+    p.add_argument("--feedback", default="long", help="long (directional), short (object-centric) or none")
+    p.add_argument("--n", type=_positive_int, default=100, help="episodes (default 100)")
+    p.add_argument("--intervene", action="store_true", help="after a stop, take over, then hand back")
+    p.add_argument("--k", type=_positive_int, default=15, help="pre-intervention steps before a stop (default 15)")
+    p.add_argument("--max-stops", type=_positive_int, default=3, help="stops per episode with --intervene")
+    p.add_argument("--vague-rate", type=float, default=0.0, help="share of vague corrections")
+    p.add_argument("--wrong-rate", type=float, default=0.0, help="share of corrections in the wrong direction")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", required=True, help="output HDF5 file")
+    p.add_argument("--overwrite", action="store_true")
+    p.set_defaults(func=_cmd_interact)
 
     p = sub.add_parser("tasks", help="list the tasks")
     p.set_defaults(func=_cmd_tasks)

@@ -31,7 +31,11 @@ def _episode(n: int = 5, seed: int = 0) -> Episode:
         states=rng.normal(size=(n, 20)),
         action_modes=np.full(n, int(ActionMode.DEMO), dtype=np.int8),
         attrs={"seed": seed, "success": True, "meta": {"k": [1, 2]}},
-        extras={"intv_labels": np.arange(n, dtype=np.int64)},
+        extras={"intv_labels": np.array([0] * (n - 2) + [-10, -10], dtype=np.int64)},
+        tables={"corrections": {"step": np.array([n]), "text": np.array(["Move to your left"], dtype=object),
+                                "kind": np.array(["long"], dtype=object), "mistake": np.array(["drift"], dtype=object),
+                                "intent": np.array(['{"axis": "y"}'], dtype=object), "onset": np.array([1]),
+                                "delay": np.array([n - 1])}},
     )
 
 
@@ -54,6 +58,8 @@ def test_round_trip_keeps_every_array_and_attribute(tmp_path: Path) -> None:
         for key in ("actions", "rewards", "dones", "states", "action_modes"):
             np.testing.assert_array_equal(getattr(got, key), getattr(want, key))
         np.testing.assert_array_equal(got.extras["intv_labels"], want.extras["intv_labels"])
+        for column, values in want.tables["corrections"].items():
+            assert list(got.tables["corrections"][column]) == list(values)
         assert got.attrs == want.attrs
     with h5py.File(path) as f:
         assert f.attrs[SCHEMA_ATTR] == SCHEMA_VERSION
@@ -135,6 +141,19 @@ def test_validate_names_bad_labels_and_totals(can_demos: Path, tmp_path: Path) -
         f["data"].attrs["total"] = 1
     problems = validate_dataset(path).problems
     assert any("action_modes: invalid values [7]" in p for p in problems), problems
+
+
+def test_validate_checks_interaction_labels(tmp_path: Path) -> None:
+    path = tmp_path / "d.hdf5"
+    with DatasetWriter(path, ENV_ARGS) as writer:
+        writer.add(_episode(5, 0))
+    assert validate_dataset(path).ok
+    with h5py.File(path, "a") as f:
+        f["data/demo_0/intv_labels"][0] = 3
+        f["data/demo_0/corrections/step"][0] = 99
+    problems = validate_dataset(path).problems
+    assert any("intv_labels: invalid values [3]" in p for p in problems), problems
+    assert any("corrections/step: values must be in [0, 5]" in p for p in problems), problems
 
 
 def test_open_dataset_reports_missing_files(tmp_path: Path) -> None:

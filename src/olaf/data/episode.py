@@ -13,7 +13,8 @@ from olaf.data.schema import ActionMode
 @dataclass
 class Episode:
     """Arrays are stacked over the episode's T steps; ``extras`` holds further per-step arrays
-    (labels added by later stages) and ``attrs`` scalar metadata (JSON-able values)."""
+    (labels added by later stages), ``tables`` named groups of equal-length columns (one row per
+    stop, say) and ``attrs`` scalar metadata (JSON-able values)."""
 
     obs: dict[str, np.ndarray]
     next_obs: dict[str, np.ndarray]
@@ -24,6 +25,7 @@ class Episode:
     action_modes: np.ndarray
     attrs: dict[str, Any] = field(default_factory=dict)
     extras: dict[str, np.ndarray] = field(default_factory=dict)
+    tables: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return int(self.actions.shape[0])

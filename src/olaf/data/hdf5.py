@@ -53,6 +53,14 @@ def _write_episode(group: h5py.Group, episode: Episode, compress: bool) -> None:
         put(group, name, getattr(episode, name))
     for name, data in episode.extras.items():
         put(group, name, data)
+    for name, columns in episode.tables.items():
+        table = group.create_group(name)
+        for column, data in columns.items():
+            data = np.asarray(data)
+            if data.dtype.kind in "UO":
+                table.create_dataset(column, data=[str(v) for v in data], dtype=h5py.string_dtype())
+            else:
+                table.create_dataset(column, data=data)
     group.attrs["num_samples"] = len(episode)
     for name, value in episode.attrs.items():
         group.attrs[name] = json.dumps(value) if isinstance(value, (dict, list)) else value
@@ -183,7 +191,15 @@ def read_episode(group: h5py.Group) -> Episode:
         action_modes=group["action_modes"][()],
         attrs={k: _decode_attr(v) for k, v in group.attrs.items() if k != "num_samples"},
         extras={k: group[k][()] for k in group if k not in known and isinstance(group[k], h5py.Dataset)},
+        tables={k: {c: _read_column(group[k][c]) for c in group[k]}
+                for k in group if k not in known and isinstance(group[k], h5py.Group)},
     )
+
+
+def _read_column(dataset: h5py.Dataset) -> np.ndarray:
+    if h5py.check_string_dtype(dataset.dtype) is not None:
+        return np.array(dataset.asstr()[()], dtype=object)
+    return dataset[()]
 
 
 def iter_episodes(path: str | Path) -> Iterator[tuple[str, Episode]]:

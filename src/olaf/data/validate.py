@@ -12,7 +12,11 @@ import numpy as np
 from olaf.data.hdf5 import open_dataset
 from olaf.data.schema import (
     ACTION_MODE_VALUES,
+    CORRECTION_FIELDS,
+    CORRECTIONS_KEY,
     EPISODE_PREFIX,
+    INTV_LABEL_VALUES,
+    INTV_LABELS_KEY,
     REQUIRED_EPISODE_KEYS,
     SCHEMA_ATTR,
     SCHEMA_VERSION,
@@ -77,6 +81,16 @@ def _check_episode(report: ValidationReport, name: str, group: h5py.Group) -> No
     bad = sorted(set(np.unique(modes).tolist()) - ACTION_MODE_VALUES)
     if bad:
         report.problems.append(f"{where}/action_modes: invalid values {bad}; allowed {sorted(ACTION_MODE_VALUES)}")
+    if INTV_LABELS_KEY in group:
+        labels = group[INTV_LABELS_KEY][()]
+        if labels.shape != (n,):
+            report.problems.append(f"{where}/{INTV_LABELS_KEY}: shape {labels.shape}, expected ({n},)")
+        bad = sorted(set(np.unique(labels).tolist()) - INTV_LABEL_VALUES)
+        if bad:
+            report.problems.append(f"{where}/{INTV_LABELS_KEY}: invalid values {bad}; "
+                                   f"allowed {sorted(INTV_LABEL_VALUES)}")
+    if CORRECTIONS_KEY in group:
+        _check_corrections(report, f"{where}/{CORRECTIONS_KEY}", group[CORRECTIONS_KEY], n)
     obs, next_obs = group["obs"], group["next_obs"]
     if set(obs) != set(next_obs):
         report.problems.append(f"{where}: obs keys {sorted(obs)} differ from next_obs keys {sorted(next_obs)}")
@@ -97,6 +111,26 @@ def _check_episode(report: ValidationReport, name: str, group: h5py.Group) -> No
     if missing_keys:
         report.problems.append(f"{where}/obs: missing keys {missing_keys} that other episodes have")
     report.samples += n
+
+
+def _check_corrections(report: ValidationReport, where: str, table: h5py.Group, n: int) -> None:
+    missing = [f for f in CORRECTION_FIELDS if f not in table]
+    if missing:
+        report.problems.append(f"{where}: missing {', '.join(missing)}")
+        return
+    rows = {f: table[f].shape for f in CORRECTION_FIELDS}
+    if len({shape for shape in rows.values()}) != 1:
+        report.problems.append(f"{where}: columns have different lengths {rows}")
+        return
+    steps = table["step"][()]
+    if steps.size and (steps.min() < 0 or steps.max() > n):
+        report.problems.append(f"{where}/step: values must be in [0, {n}], got {steps.tolist()}")
+    for raw in table["intent"].asstr()[()]:
+        try:
+            json.loads(raw)
+        except json.JSONDecodeError:
+            report.problems.append(f"{where}/intent: not JSON: {raw[:60]!r}")
+            break
 
 
 def validate_dataset(path: str | Path) -> ValidationReport:

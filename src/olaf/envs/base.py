@@ -53,6 +53,24 @@ class EnvConfig:
         return cls(**data)
 
 
+@dataclass(frozen=True)
+class PretrainDefaults:
+    """How a task's pretrained policy is made: demo count and quality, policy and schedule.
+
+    Chosen (benchmarks/calibrate.py) so that the policy succeeds 30-75% of the time and fails in
+    ways a person would correct; ``failures`` says what those failures look like.
+    """
+
+    demos: int = 20
+    noise: float = 0.3
+    jitter: float = 0.01
+    policy: str = "mlp-gmm"
+    preset: str = "cpu"
+    epochs: int = 20
+    steps_per_epoch: int = 200
+    failures: str = ""
+
+
 @dataclass
 class StepResult:
     obs: dict[str, np.ndarray]
@@ -80,6 +98,10 @@ class TaskEnv(ABC):
     default_horizon: ClassVar[int]
     stages: ClassVar[tuple[str, ...]]
     description: ClassVar[str]
+    pretrain: ClassVar[PretrainDefaults] = PretrainDefaults()
+    object_noun: ClassVar[str]
+    # stage -> (what the gripper should head for, the purpose in words), for corrections
+    stage_goals: ClassVar[dict[str, tuple[str, str]]]
 
     def __init__(self, config: EnvConfig | None = None) -> None:
         self.config = config or EnvConfig(task=self.name)
@@ -91,6 +113,7 @@ class TaskEnv(ABC):
         if self.config.cameras:
             self._configure_fast_rendering()
         self.t = 0
+        self._rest_z = math.inf
         self._obs: dict[str, np.ndarray] = {}
 
     # ----- construction -----
@@ -150,6 +173,7 @@ class TaskEnv(ABC):
         raw = self.env.reset()
         self.t = 0
         self._obs = self._convert_obs(raw)
+        self._track_rest_height()
         return self._obs
 
     def step(self, action: np.ndarray) -> StepResult:
@@ -162,6 +186,7 @@ class TaskEnv(ABC):
         raw, reward, _, _ = self.env.step(np.clip(action, -1.0, 1.0))
         self.t += 1
         self._obs = self._convert_obs(raw)
+        self._track_rest_height()
         success = self.is_success()
         return StepResult(
             obs=self._obs,
@@ -239,6 +264,35 @@ class TaskEnv(ABC):
 
     def is_grasping(self, object_geoms: Any) -> bool:
         return bool(self.env._check_grasp(gripper=self.env.robots[0].gripper, object_geoms=object_geoms))
+
+    @property
+    @abstractmethod
+    def grasp_object(self) -> Any:
+        """The robosuite object the robot must pick up."""
+
+    @property
+    @abstractmethod
+    def object_pos(self) -> np.ndarray:
+        """Position of the object the robot must pick up."""
+
+    @property
+    def grasp_pos(self) -> np.ndarray:
+        """Where on the object the gripper holds it."""
+        return self.object_pos
+
+    def holding(self) -> bool:
+        """Grasped by robosuite's finger-pad contact check, or evidently carried: off its resting
+        height, between the fingers and the gripper partly closed (the contact check misses
+        grasps where one pad touches at an edge)."""
+        if self.is_grasping(self.grasp_object):
+            return True
+        lifted = self.object_pos[2] > self._rest_z + 0.02
+        between = np.linalg.norm(self.grasp_pos - self.eef_pos) < 0.03
+        return bool(lifted and between and self.gripper_opening < 0.075)
+
+    def _track_rest_height(self) -> None:
+        z = float(self.object_pos[2])
+        self._rest_z = min(self._rest_z, z) if self.t else z
 
     # ----- task hooks -----
     def is_success(self) -> bool:

@@ -20,6 +20,14 @@ class PickPlaceCan(TaskEnv):
         "In this task, the robot must pick up a soda can from the bin in front of it and place it "
         "in the marked quadrant of the bin on its left."
     )
+    object_noun = "can"
+    stage_goals = {
+        "approach": ("can", "get above the can"),
+        "grasp": ("can", "grab the can"),
+        "lift": ("other bin", "lift the can out of the bin"),
+        "carry": ("other bin", "bring the can over the other bin"),
+        "place": ("other bin", "put the can down in the other bin"),
+    }
     can_body = "Can_main"
     target_index = 3  # the can's quadrant in robosuite's bin2 placements
 
@@ -48,11 +56,12 @@ class PickPlaceCan(TaskEnv):
         return inner + 0.5 * (centre - inner) + [0.01, 0.02, 0.0]
 
     @property
-    def can_object(self) -> Any:
+    def grasp_object(self) -> Any:
         return self.env.objects[self.target_index]
 
-    def holding(self) -> bool:
-        return self.is_grasping(self.can_object)
+    @property
+    def object_pos(self) -> np.ndarray:
+        return self.can_pos
 
     def stage(self) -> str:
         can, eef, target = self.can_pos, self.eef_pos, self.target_pos
@@ -80,6 +89,14 @@ class PickPlaceCan(TaskEnv):
 
 class CanExpert(ScriptedExpert):
     """Above the can, down, close, lift, carry above the target quadrant, lower, open, retreat."""
+
+    phases_by_stage = {
+        "approach": ("approach", "descend"),
+        "grasp": ("descend", "close", "lift", "approach"),
+        "lift": ("lift", "carry", "close"),
+        "carry": ("carry", "lift", "lower"),
+        "place": ("lower", "release", "retreat", "carry"),
+    }
 
     carry_height = 1.0
 

@@ -53,6 +53,15 @@ class Coffee(TaskEnv):
         "and starts open."
     )
 
+    object_noun = "pod"
+    stage_goals = {
+        "approach": ("pod", "get above the pod"),
+        "grasp": ("pod", "grab the pod"),
+        "lift": ("pod holder", "lift the pod"),
+        "insert": ("pod holder", "put the pod in the holder"),
+        "close_lid": ("lid", "close the lid"),
+    }
+
     def _build(self, kwargs: dict[str, Any]) -> Any:
         scene = CoffeeScene(success_fn=lambda: self.brewing_ready(), **kwargs)
         scene.reset_hook = scene.open_lid
@@ -88,8 +97,17 @@ class Coffee(TaskEnv):
     def lid_angle(self) -> float:
         return self.env.lid_angle()
 
-    def holding(self) -> bool:
-        return self.is_grasping(self.env.movable)
+    @property
+    def grasp_object(self) -> Any:
+        return self.env.movable
+
+    @property
+    def object_pos(self) -> np.ndarray:
+        return self.pod_pos
+
+    @property
+    def grasp_pos(self) -> np.ndarray:
+        return self.pod_pos + [0.0, 0.0, POD_HALF_HEIGHT - 0.012]
 
     def pod_in_holder(self) -> bool:
         pod, holder = self.pod_pos, self.holder_pos
@@ -125,6 +143,14 @@ class Coffee(TaskEnv):
 
 class CoffeeExpert(ScriptedExpert):
     """Grasp the pod's top, drop it into the holder, then sweep the lid shut from behind."""
+
+    phases_by_stage = {
+        "approach": ("approach", "descend"),
+        "grasp": ("descend", "close", "lift", "approach"),
+        "lift": ("lift", "carry", "close"),
+        "insert": ("carry", "lower", "release", "rise", "lift"),
+        "close_lid": ("rise", "reach_lid", "push_lid", "release"),
+    }
 
     def first_phase(self) -> str:
         return "approach"

@@ -40,7 +40,14 @@ class ExpertConfig:
 
 
 class ScriptedExpert(ABC):
-    """Base class: subclasses implement :meth:`policy` using the helpers below."""
+    """Base class: subclasses implement :meth:`policy` using the helpers below.
+
+    ``phases_by_stage`` maps each task stage to the phases that are consistent with it (the
+    first is where to enter): :meth:`sync` uses it to take over from any state, for
+    interventions and for simulated users' reference actions.
+    """
+
+    phases_by_stage: dict[str, tuple[str, ...]] = {}
 
     def __init__(self, env: TaskEnv, config: ExpertConfig | None = None, seed: int = 0) -> None:
         self.env = env
@@ -58,6 +65,12 @@ class ScriptedExpert(ABC):
 
     def first_phase(self) -> str:
         return "start"
+
+    def sync(self) -> None:
+        """Jump to the phase the task's current stage calls for, unless already in one."""
+        phases = self.phases_by_stage.get(self.env.stage())
+        if phases and self.phase not in phases:
+            self.goto(phases[0])
 
     def goto(self, phase: str) -> None:
         self.phase = phase

@@ -21,6 +21,14 @@ class NutAssemblySquare(TaskEnv):
         "In this task, the robot must pick a square nut and place it on a rod. "
         "The nut has a handle to be grasped."
     )
+    object_noun = "nut"
+    stage_goals = {
+        "approach": ("handle", "get above the nut's handle"),
+        "grasp": ("handle", "grab the handle"),
+        "lift": ("peg", "lift the nut off the table"),
+        "align": ("peg", "bring the nut over the peg"),
+        "insert": ("peg", "put the nut down on the peg"),
+    }
     nut_body = "SquareNut_main"
 
     def stage_descriptions(self) -> list[str]:
@@ -56,8 +64,17 @@ class NutAssemblySquare(TaskEnv):
     def peg_pos(self) -> np.ndarray:
         return np.array(self.env.sim.data.body_xpos[self.env.peg1_body_id])
 
-    def holding(self) -> bool:
-        return self.is_grasping(self.nut)
+    @property
+    def grasp_object(self) -> Any:
+        return self.nut
+
+    @property
+    def object_pos(self) -> np.ndarray:
+        return self.nut_pos
+
+    @property
+    def grasp_pos(self) -> np.ndarray:
+        return self.handle_pos
 
     def nut_peg_yaw_error(self) -> float:
         """How far the nut is turned from fitting the peg (the fit repeats every 90 degrees)."""
@@ -91,6 +108,14 @@ class NutAssemblySquare(TaskEnv):
 class SquareExpert(ScriptedExpert):
     """Turn across the handle, grasp it, lift, carry over the peg turned to fit, lower, open."""
 
+    phases_by_stage = {
+        "approach": ("approach", "descend"),
+        "grasp": ("descend", "close", "lift", "approach"),
+        "lift": ("lift", "align", "close"),
+        "align": ("align", "lower", "lift"),
+        "insert": ("lower", "release", "retreat", "align"),
+    }
+
     carry_height = 0.97
 
     def first_phase(self) -> str:
@@ -117,6 +142,8 @@ class SquareExpert(ScriptedExpert):
 
     def place_goal(self, env: NutAssemblySquare, height: float) -> tuple[np.ndarray, float]:
         """Gripper pose that puts the nut's centre above the peg, turned to fit it."""
+        if "nut_yaw_goal" not in self.memory:
+            self.memory["nut_yaw_goal"] = env.nut_yaw + self.place_turn(env)
         turn = -geometry.wrap_angle(env.nut_yaw - self.memory["nut_yaw_goal"], 2 * math.pi)
         gripper_yaw = geometry.yaw_of(env.eef_mat) + turn
         offset = geometry.rot_z(turn) @ (env.eef_pos - env.nut_pos)
@@ -149,7 +176,8 @@ class SquareExpert(ScriptedExpert):
         if self.phase == "close":
             if self.phase_steps >= 15:
                 self.goto("lift")
-            return self.servo(handle + [0, 0, 0.003], self.memory["yaw"], CLOSE, jitter=False)
+            yaw = self.memory.setdefault("yaw", self.grasp_yaw(env))
+            return self.servo(handle + [0, 0, 0.003], yaw, CLOSE, jitter=False)
         if self.phase == "lift":
             if not env.holding() and self.phase_steps > 10:
                 self.goto("approach")

@@ -37,6 +37,15 @@ class Threading(TaskEnv):
         "forward, level with the ring."
     )
 
+    object_noun = "needle"
+    stage_goals = {
+        "approach": ("handle", "get above the needle's handle"),
+        "grasp": ("handle", "grab the handle"),
+        "lift": ("ring", "lift the needle to the ring's height"),
+        "align": ("ring", "line the needle up with the ring"),
+        "thread": ("ring", "push the needle through the ring"),
+    }
+
     def _build(self, kwargs: dict[str, Any]) -> Any:
         return ThreadingScene(success_fn=lambda: self.threaded(), **kwargs)
 
@@ -73,8 +82,17 @@ class Threading(TaskEnv):
     def needle_dir(self) -> np.ndarray:
         return self.needle_mat[:, 0].copy()
 
-    def holding(self) -> bool:
-        return self.is_grasping(self.env.movable)
+    @property
+    def grasp_object(self) -> Any:
+        return self.env.movable
+
+    @property
+    def object_pos(self) -> np.ndarray:
+        return np.array(self.env.sim.data.body_xpos[self.env.movable_body_id])
+
+    @property
+    def grasp_pos(self) -> np.ndarray:
+        return self.handle_pos
 
     def ring_crossing(self) -> tuple[float, float]:
         """(depth of the tip past the ring plane, distance from the ring centre where the
@@ -119,6 +137,14 @@ class Threading(TaskEnv):
 class ThreadingExpert(ScriptedExpert):
     """Grasp the handle along the needle, lift to ring height, point forward, push through."""
 
+    phases_by_stage = {
+        "approach": ("approach", "descend"),
+        "grasp": ("descend", "close", "lift", "approach"),
+        "lift": ("lift", "align", "close"),
+        "align": ("align", "thread", "lift"),
+        "thread": ("thread", "align"),
+    }
+
     def first_phase(self) -> str:
         return "approach"
 
@@ -142,11 +168,13 @@ class ThreadingExpert(ScriptedExpert):
             goal = handle + [0, 0, 0.002]
             if self.near(goal, 0.008) or self.phase_steps > 40:
                 self.goto("close")
-            return self.servo(goal, self.memory["yaw"], OPEN, max_speed=0.6)
+            yaw = self.memory.setdefault("yaw", self.nearest_yaw(env.needle_yaw, symmetry=2))
+            return self.servo(goal, yaw, OPEN, max_speed=0.6)
         if self.phase == "close":
             if self.phase_steps >= 15:
                 self.goto("lift")
-            return self.servo(handle + [0, 0, 0.002], self.memory["yaw"], CLOSE, jitter=False)
+            yaw = self.memory.setdefault("yaw", self.nearest_yaw(env.needle_yaw, symmetry=2))
+            return self.servo(handle + [0, 0, 0.002], yaw, CLOSE, jitter=False)
         if self.phase == "lift":
             if not env.holding() and self.phase_steps > 10:
                 self.goto("approach")

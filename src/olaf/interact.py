@@ -1,0 +1,229 @@
+"""The interaction loop: the robot runs its policy, a user may stop it, correct it, take over.
+
+The same loop serves every user (simulated, keyboard, browser) and, through the TaskEnv
+interface, a real robot. Each episode is written as soon as it ends, with per-step
+``action_modes`` (0 robot, 1 intervention), ``intv_labels`` (-10 on the K robot steps before each
+stop) and a ``corrections`` table (one row per stop: the step, the text, its kind, the mistake,
+the user's intent, and the simulator state at the stop so the critic can textualize it).
+Without intervention an episode ends at its first stop (the paper's verbal-only setting).
+"""
+
+from __future__ import annotations
+
+import collections
+import json
+import signal
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from olaf.data.episode import Episode, EpisodeRecorder
+from olaf.data.hdf5 import DatasetWriter, check_output_path
+from olaf.data.schema import CORRECTIONS_KEY, INTV_LABELS_KEY, ActionMode, IntvLabel
+from olaf.envs import make_env
+from olaf.envs.base import EnvConfig, TaskEnv
+from olaf.envs.expert import ScriptedExpert
+from olaf.errors import OlafError
+from olaf.evaluate import check_task
+from olaf.policies.checkpoint import load_policy
+from olaf.policies.runner import PolicyRunner
+from olaf.registry import Registry
+from olaf.users.base import FEEDBACK_KINDS, Correction, User
+
+INTERACT_SEED_BASE = 200_000  # apart from demo (0..) and evaluation (100000..) seeds
+USERS = Registry("user", {"simulated": "olaf.users.simulated:SimulatedUser"})
+
+
+@dataclass
+class InteractConfig:
+    task: str
+    policy: str
+    user: str = "simulated"
+    feedback: str = "long"
+    n: int = 100
+    intervene: bool = False
+    k: int = 15
+    seed: int = 0
+    max_stops: int = 3
+    vague_rate: float = 0.0
+    wrong_rate: float = 0.0
+    user_options: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        USERS.check(self.user)
+        if self.feedback not in FEEDBACK_KINDS:
+            raise OlafError(f"unknown feedback kind {self.feedback!r}; known: {', '.join(FEEDBACK_KINDS)}")
+        for name in ("n", "k", "max_stops"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+
+
+def label_episode(modes: np.ndarray, stop_steps: list[int], k: int) -> np.ndarray:
+    """``intv_labels``: robot 0, intervention 1, and -10 on the robot steps among the K steps
+    before each stop (fewer where the stop comes early in the episode)."""
+    labels = np.where(modes == int(ActionMode.INTERVENTION), int(IntvLabel.INTERVENTION), int(IntvLabel.ROBOT))
+    for stop in stop_steps:
+        for i in range(max(0, stop - k), min(stop, len(modes))):
+            if modes[i] == int(ActionMode.ROBOT):
+                labels[i] = int(IntvLabel.PRE_INTERVENTION)
+    return labels.astype(np.int64)
+
+
+def _corrections_table(stops: list[tuple[int, Correction, np.ndarray, str]], state_dim: int) -> dict[str, np.ndarray]:
+    return {
+        "step": np.array([s for s, _, _, _ in stops], dtype=np.int64),
+        "text": np.array([c.text for _, c, _, _ in stops], dtype=object),
+        "kind": np.array([c.kind for _, c, _, _ in stops], dtype=object),
+        "mistake": np.array([c.mistake for _, c, _, _ in stops], dtype=object),
+        "intent": np.array([json.dumps(c.intent) for _, c, _, _ in stops], dtype=object),
+        "onset": np.array([c.onset for _, c, _, _ in stops], dtype=np.int64),
+        "delay": np.array([s - c.onset if c.onset >= 0 else -1 for s, c, _, _ in stops], dtype=np.int64),
+        "state_text": np.array([text for _, _, _, text in stops], dtype=object),
+        "state": np.array([state for _, _, state, _ in stops], dtype=np.float64).reshape(len(stops), state_dim),
+    }
+
+
+class ExpertActor:
+    """A scripted expert in the robot's seat (the runner interface), for tests and baselines."""
+
+    def __init__(self, expert: ScriptedExpert) -> None:
+        self.expert = expert
+
+    def reset(self, seed: int) -> None:
+        self.expert.reset(seed)
+
+    def check_obs(self, obs: dict[str, np.ndarray]) -> None:
+        return None
+
+    def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        return self.expert.act()
+
+
+def run_interaction_episode(env: TaskEnv, runner: PolicyRunner | ExpertActor, user: User, seed: int, k: int = 15,
+                            max_stops: int = 3) -> Episode:
+    obs = env.reset(seed=seed)
+    runner.reset(seed)
+    runner.check_obs(obs)
+    user.reset(env, seed)
+    recorder = EpisodeRecorder()
+    stops: list[tuple[int, Correction, np.ndarray, str]] = []
+    mode, result = ActionMode.ROBOT, None
+    while env.t < env.horizon:
+        state = env.get_state()
+        if mode == ActionMode.INTERVENTION:
+            action = user.intervene(env)
+            if action is None:
+                mode = ActionMode.ROBOT
+                continue
+        else:
+            action = runner.act(obs)
+        result = env.step(action)
+        recorder.add(obs, state, action, result.reward, result.obs, result.done, mode)
+        obs = result.obs
+        if result.done:
+            break
+        if mode == ActionMode.ROBOT:
+            correction = user.observe(env, action)
+            if correction is not None:
+                stops.append((env.t, correction, env.get_state(), env.state_text()))
+                if len(stops) >= max_stops or not user.wants_to_intervene():
+                    break
+                mode = ActionMode.INTERVENTION
+    if len(recorder) == 0:
+        raise OlafError("the episode ended before the robot took a step")
+    success = bool(result is not None and result.success)
+    episode = recorder.finish({"seed": seed, "success": success, "source": "interaction", "user": user.name,
+                               "stops": len(stops)})
+    episode.dones[-1] = 1
+    episode.extras[INTV_LABELS_KEY] = label_episode(episode.action_modes, [s for s, *_ in stops], k)
+    episode.tables[CORRECTIONS_KEY] = _corrections_table(stops, episode.states.shape[1])
+    return episode
+
+
+@dataclass
+class InteractSummary:
+    path: str
+    episodes: int = 0
+    successes: int = 0
+    stops: int = 0
+    interventions: int = 0
+    intervention_steps: int = 0
+    mistakes: collections.Counter = field(default_factory=collections.Counter)
+    samples: list[tuple[str, str]] = field(default_factory=list)  # (mistake, text)
+    seconds: float = 0.0
+    interrupted: bool = False
+
+    def add(self, episode: Episode) -> None:
+        self.episodes += 1
+        self.successes += int(episode.attrs["success"])
+        table = episode.tables[CORRECTIONS_KEY]
+        self.stops += len(table["step"])
+        self.mistakes.update(str(m) for m in table["mistake"])
+        self.samples += [(str(m), str(t)) for m, t in zip(table["mistake"], table["text"])]
+        modes = episode.action_modes
+        self.intervention_steps += int(np.sum(modes == int(ActionMode.INTERVENTION)))
+        self.interventions += int(np.sum(np.diff(np.r_[0, modes == int(ActionMode.INTERVENTION)]) == 1))
+
+    def text(self) -> str:
+        mix = ", ".join(f"{name} {count}" for name, count in self.mistakes.most_common()) or "none"
+        head = "interrupted; kept" if self.interrupted else "wrote"
+        return (f"{head} {self.episodes} episodes to {self.path} in {self.seconds:.0f} s: {self.stops} stops "
+                f"({mix}); {self.interventions} interventions ({self.intervention_steps} steps); "
+                f"{self.successes} successes")
+
+
+class _Terminated(Exception):
+    pass
+
+
+def _raise_terminated(signum: int, frame: Any) -> None:
+    raise _Terminated()
+
+
+def make_user(config: InteractConfig) -> User:
+    from olaf.users.simulated import SimulatedUserConfig
+
+    cls = USERS.load(config.user)
+    if config.user == "simulated":
+        options = SimulatedUserConfig(feedback=config.feedback, vague_rate=config.vague_rate,
+                                      wrong_rate=config.wrong_rate, intervene=config.intervene,
+                                      **config.user_options)
+        return cls(options, seed=config.seed)
+    return cls(**config.user_options)
+
+
+def interact(config: InteractConfig, out: str | Path, overwrite: bool = False, progress: bool = True,
+             user: User | None = None) -> InteractSummary:
+    """Collect ``n`` interaction episodes into ``out``, each written as soon as it ends."""
+    out = check_output_path(out, overwrite)
+    policy, info = load_policy(config.policy)
+    check_task(info, config.task)
+    user = user or make_user(config)
+    env = make_env(EnvConfig(task=config.task, cameras=any(k.endswith("_image") for k in policy.config.obs_keys)))
+    runner = PolicyRunner(policy)
+    writer = DatasetWriter(out, env.env_args(), overwrite=overwrite, attrs={"olaf_interact": asdict(config)})
+    summary = InteractSummary(path=str(out))
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    start = time.time()
+    bar = tqdm(total=config.n, desc=f"interact {config.task}", unit="ep", disable=not progress)
+    try:
+        for i in range(config.n):
+            seed = INTERACT_SEED_BASE + config.seed * 10_000 + i
+            episode = run_interaction_episode(env, runner, user, seed, k=config.k, max_stops=config.max_stops)
+            writer.add(episode)
+            summary.add(episode)
+            bar.update(1)
+            bar.set_postfix(stops=summary.stops, success=summary.successes)
+    except (KeyboardInterrupt, _Terminated):
+        summary.interrupted = True
+    finally:
+        bar.close()
+        writer.close()
+        signal.signal(signal.SIGTERM, previous)
+        env.close()
+    summary.seconds = time.time() - start
+    return summary

@@ -1,0 +1,228 @@
+"""A simulated user with privileged state, for reproducible experiments without a person.
+
+It keeps a *shadow* scripted expert in step with the task (the expert's action at the current
+state is what a competent operator would want), compares the robot's motion with it, and when a
+mistake persists it stops the robot after a human-like reaction delay (the paper cites 1-2 s)
+with a correction for the state at the stop, long (directional, in the robot's frame) or short
+(object-centric), drawn from many phrasings. It can give vague or wrong corrections at set
+rates, as real users do, and can intervene by letting the expert drive for a while.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from olaf.envs import make_expert
+from olaf.envs.base import TaskEnv
+from olaf.envs.expert import ScriptedExpert
+from olaf.envs.geometry import yaw_of
+from olaf.users import phrases
+from olaf.users.base import FEEDBACK_KINDS, Correction, User
+
+MISTAKES = tuple(phrases.FAMILY)
+TRANSLATION_AXES = ("x", "y", "z")
+
+
+@dataclass
+class SimulatedUserConfig:
+    feedback: str = "long"
+    delay_steps: tuple[int, int] = (20, 40)  # 1-2 s at 20 Hz
+    vague_rate: float = 0.0
+    wrong_rate: float = 0.0
+    intervene: bool = False
+    intervention_steps: tuple[int, int] = (30, 60)
+    # detection thresholds (steps a symptom must persist)
+    wrong_direction_steps: int = 6
+    stall_steps: int = 25
+    gripper_steps: int = 4
+    yaw_steps: int = 12
+
+    def __post_init__(self) -> None:
+        if self.feedback not in FEEDBACK_KINDS:
+            raise ValueError(f"feedback must be one of {FEEDBACK_KINDS}, got {self.feedback!r}")
+        for name in ("delay_steps", "intervention_steps"):
+            low, high = getattr(self, name)
+            if not 0 <= low <= high:
+                raise ValueError(f"{name} must be (low, high) with 0 <= low <= high, got {(low, high)}")
+        for name in ("vague_rate", "wrong_rate"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
+
+
+def dominant_motion(reference: np.ndarray) -> tuple[str, int]:
+    """The robot-frame axis and sign the reference action moves along most."""
+    i = int(np.argmax(np.abs(reference[:3])))
+    return TRANSLATION_AXES[i], 1 if reference[i] >= 0 else -1
+
+
+class MistakeDetector:
+    """Compares the robot's recent motion and gripper use with the reference action."""
+
+    def __init__(self, config: SimulatedUserConfig) -> None:
+        self.config = config
+        self.reset()
+
+    def reset(self) -> None:
+        self.positions: deque[np.ndarray] = deque(maxlen=6)
+        self.yaws: deque[float] = deque(maxlen=6)
+        self.openings: deque[float] = deque(maxlen=3)
+        self.was_holding = 0
+        self.counts = {name: 0 for name in ("away", "stall", "close", "open", "yaw")}
+
+    def _count(self, name: str, condition: bool) -> int:
+        self.counts[name] = self.counts[name] + 1 if condition else 0
+        return self.counts[name]
+
+    def update(self, env: TaskEnv, action: np.ndarray, reference: np.ndarray, holding: bool,
+               releasing: bool) -> str | None:
+        cfg = self.config
+        self.positions.append(env.eef_pos)
+        self.yaws.append(yaw_of(env.eef_mat))
+        self.openings.append(env.gripper_opening)
+        dropped = self.was_holding >= 5 and not holding and not releasing
+        self.was_holding = self.was_holding + 1 if holding else 0
+        if dropped:
+            return "dropped_object"
+        if len(self.positions) < self.positions.maxlen:
+            return None
+        velocity = (self.positions[-1] - self.positions[0]) / (len(self.positions) - 1)
+        speed = float(np.linalg.norm(velocity))
+        wanted = reference[:3]
+        wants_motion = float(np.linalg.norm(wanted)) > 0.25
+        cosine = float(velocity @ wanted) / (speed * float(np.linalg.norm(wanted)) + 1e-9)
+        # Both what the robot does and what it asks for must disagree with the reference: the
+        # arm's motion lags its commands by several steps, so motion alone misjudges turns.
+        commanded = float(action[:3] @ wanted) / (float(np.linalg.norm(action[:3]) * np.linalg.norm(wanted)) + 1e-9)
+        away = wants_motion and speed > 0.0015 and cosine < 0.0 and commanded < 0.3
+        if self._count("away", away) >= cfg.wrong_direction_steps:
+            return "lateral_drift" if int(np.argmax(np.abs(velocity))) == 1 else "moving_away"
+        if self._count("stall", wants_motion and speed < 0.0008) >= cfg.stall_steps:
+            return "stalling"
+        robot_closes, reference_opens = action[6] > 0, reference[6] < 0
+        far = float(np.linalg.norm(env.grasp_pos - env.eef_pos)) > 0.03
+        if self._count("close", robot_closes and reference_opens and far and not holding) >= cfg.gripper_steps:
+            return "early_close"
+        if self._count("open", holding and not robot_closes and not reference_opens) >= cfg.gripper_steps:
+            return "opened_while_carrying"
+        turn = math.remainder(self.yaws[-1] - self.yaws[0], 2 * math.pi)
+        wants_turn = abs(reference[5]) > 0.3
+        turning_right_way = turn * reference[5] > 0 and abs(turn) > 0.01
+        asks_right_way = action[5] * reference[5] > 0 and abs(action[5]) > 0.1
+        if self._count("yaw", wants_turn and not (turning_right_way or asks_right_way)) >= cfg.yaw_steps:
+            return "yaw_misalignment"
+        return None
+
+
+class SimulatedUser(User):
+    name = "simulated"
+
+    def __init__(self, config: SimulatedUserConfig | None = None, seed: int = 0) -> None:
+        self.config = config or SimulatedUserConfig()
+        self.rng = np.random.default_rng(seed)
+        self.detector = MistakeDetector(self.config)
+        self.shadow: ScriptedExpert | None = None
+        self._env_id: int | None = None
+
+    def reset(self, env: TaskEnv, seed: int) -> None:
+        self.rng = np.random.default_rng(seed + 7_919)
+        if self._env_id != id(env):
+            self.shadow = make_expert(env)
+            self._env_id = id(env)
+        self.shadow.reset(seed)
+        self.detector.reset()
+        self.pending: tuple[int, str] | None = None  # (stop step, mistake)
+        self.onset = -1
+        self.intervention_left = 0
+
+    def reference(self, env: TaskEnv) -> np.ndarray:
+        """The shadow expert's action at the current state."""
+        self.shadow.sync()
+        return self.shadow.act()
+
+    def observe(self, env: TaskEnv, action: np.ndarray) -> Correction | None:
+        reference = self.reference(env)
+        holding = bool(env.holding())
+        releasing = self.shadow.phase in ("release", "retreat", "rise", "reach_lid", "push_lid")
+        mistake = self.detector.update(env, action, reference, holding, releasing)
+        if self.pending is None and mistake is not None:
+            low, high = self.config.delay_steps
+            self.onset = env.t
+            self.pending = (env.t + int(self.rng.integers(low, high + 1)), mistake)
+        if self.pending is not None and env.t >= self.pending[0]:
+            mistake = self.pending[1]
+            self.pending = None
+            self.detector.reset()
+            if mistake == "early_close" and holding:
+                return None  # it closed early but caught the object anyway: nothing to correct
+            return self.correct(env, mistake, reference, self.onset)
+        return None
+
+    # ----- what to say -----
+    def wording_stage(self, env: TaskEnv) -> str:
+        """The stage whose goal the reference action is pursuing (the shadow expert may be
+        re-approaching while the task's stage still says grasp, say): its words fit the motion."""
+        phase = self.shadow.phase
+        entries = [stage for stage, phases in self.shadow.phases_by_stage.items() if phases[0] == phase]
+        return entries[0] if entries else env.stage()
+
+    def correct(self, env: TaskEnv, mistake: str, reference: np.ndarray, onset: int) -> Correction:
+        """The correction for ``mistake`` at the current state, with the intent behind it."""
+        stage = self.wording_stage(env)
+        obj, purpose = env.stage_goals[stage]
+        intent = self.intent(env, mistake, reference, obj, stage)
+        kind = self.config.feedback
+        if kind == "none":
+            return Correction("", kind, mistake, intent, onset)
+        motion = intent["motion"]
+        wrong = self.rng.random() < self.config.wrong_rate
+        if motion is not None and wrong:
+            motion = {"axis": motion["axis"], "sign": -motion["sign"]}
+        fields = {"obj": obj, "purpose": purpose, "item": env.object_noun,
+                  "dir": phrases.DIRECTIONS.get((motion["axis"], motion["sign"]), "") if motion else "",
+                  "rot": phrases.ROTATIONS[motion["sign"]] if motion else ""}
+        family = phrases.FAMILY[mistake]
+        if family == "motion" and motion and motion["axis"] == "yaw":
+            family = "rotation"
+        if self.rng.random() < self.config.vague_rate:
+            text, intent["vague"] = str(self.rng.choice(phrases.VAGUE)), True
+        else:
+            book = phrases.LONG if kind == "long" else phrases.SHORT
+            text = str(self.rng.choice(book[family])).format(**fields)
+            intent["wrong"] = bool(wrong and motion is not None)
+        return Correction(text[0].upper() + text[1:], kind, mistake, intent, onset)
+
+    def intent(self, env: TaskEnv, mistake: str, reference: np.ndarray, obj: str, stage: str) -> dict:
+        """What the user means, from privileged state: the gripper command and the one motion
+        (axis and sign in the robot's frame) that best fixes the mistake now."""
+        gripper = None
+        if mistake in ("early_close", "dropped_object"):
+            gripper = "open"
+        elif mistake == "opened_while_carrying":
+            gripper = "close"
+        if mistake == "yaw_misalignment":
+            motion = {"axis": "yaw", "sign": 1 if reference[5] >= 0 else -1}
+        elif float(np.linalg.norm(reference[:3])) < 0.05 and mistake == "opened_while_carrying":
+            motion = None
+        else:
+            axis, sign = dominant_motion(reference)
+            motion = {"axis": axis, "sign": sign}
+        return {"mistake": mistake, "stage": stage, "target": obj, "gripper": gripper, "motion": motion}
+
+    # ----- intervention -----
+    def wants_to_intervene(self) -> bool:
+        if not self.config.intervene:
+            return False
+        low, high = self.config.intervention_steps
+        self.intervention_left = int(self.rng.integers(low, high + 1))
+        return True
+
+    def intervene(self, env: TaskEnv) -> np.ndarray | None:
+        if self.intervention_left <= 0:
+            self.detector.reset()
+            return None
+        self.intervention_left -= 1
+        return self.reference(env)

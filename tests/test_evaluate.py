@@ -1,0 +1,69 @@
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from olaf.errors import OlafError
+from olaf.evaluate import evaluate
+
+
+def test_evaluation_on_fixed_seeds_is_deterministic(can_policy: Path) -> None:
+    a = evaluate(can_policy, n=2, horizon=40, progress=False)
+    b = evaluate(can_policy, n=2, horizon=40, progress=False)
+    assert a.task == "can" and a.n == 2
+    assert a.episodes == b.episodes
+    assert [e["seed"] for e in a.episodes] == [100_000, 100_001]
+    assert all(e["length"] == 40 for e in a.episodes if not e["success"])
+
+
+def test_parallel_workers_give_the_same_result(can_policy: Path) -> None:
+    one = evaluate(can_policy, n=3, horizon=25, workers=1, progress=False)
+    two = evaluate(can_policy, n=3, horizon=25, workers=2, progress=False)
+    assert one.episodes == two.episodes
+
+
+def test_policy_from_another_task_is_refused(can_policy: Path) -> None:
+    with pytest.raises(OlafError, match="trained for task 'can', not 'square'"):
+        evaluate(can_policy, "square", n=1)
+
+
+def test_rollout_video_is_written(can_policy: Path, tmp_path: Path) -> None:
+    import imageio.v2 as imageio
+
+    result = evaluate(can_policy, n=1, horizon=12, video_dir=tmp_path / "videos", progress=False)
+    assert len(result.videos) == 1 and result.videos[0].endswith(".mp4")
+    frames = imageio.mimread(result.videos[0])
+    assert len(frames) == 12 and frames[0].shape == (252, 252, 3)
+
+
+def _olaf(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "olaf.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_cli_train_and_eval_bad_input(can_policy: Path, tmp_path: Path) -> None:
+    result = _olaf("eval", "--policy", str(tmp_path / "nope.pt"), "--n", "1")
+    assert result.returncode == 2 and "no such checkpoint" in result.stderr
+    result = _olaf("eval", "--policy", str(can_policy), "--task", "coffee", "--n", "1")
+    assert result.returncode == 2 and "trained for task 'can', not 'coffee'" in result.stderr
+    result = _olaf("train", "--data", str(tmp_path / "missing.hdf5"), "--out", str(tmp_path / "r"))
+    assert result.returncode == 2 and "no such file" in result.stderr
+    result = _olaf("train", "--data", str(tmp_path / "missing.hdf5"), "--out", str(tmp_path / "r"),
+                   "--policy", "lstm")
+    assert result.returncode == 2 and "unknown policy 'lstm'" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_cli_train_then_eval(can_demos: Path, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    result = _olaf("train", "--data", str(can_demos), "--policy", "mlp-gmm", "--set", "hidden=[32,32]",
+                   "--epochs", "2", "--steps-per-epoch", "5", "--eval-every", "2", "--eval-n", "1",
+                   "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    assert (out / "epoch_2.pt").exists() and (out / "metrics.json").exists()
+    assert "best_success_rate" in result.stdout
+    result = _olaf("eval", "--policy", str(out), "--n", "1", "--json", str(tmp_path / "r.json"))
+    assert result.returncode == 0, result.stderr
+    assert "can: success" in result.stdout and (tmp_path / "r.json").exists()

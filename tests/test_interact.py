@@ -1,0 +1,56 @@
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from olaf.data.hdf5 import iter_episodes
+from olaf.data.validate import check_dataset
+from olaf.interact import InteractConfig, interact
+
+
+def _olaf(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "olaf.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_interaction_dataset_is_valid_and_labeled(can_policy: Path, tmp_path: Path) -> None:
+    out = tmp_path / "interactions.hdf5"
+    summary = interact(InteractConfig(task="can", policy=str(can_policy), n=3, k=15), out, progress=False)
+    assert summary.episodes == 3
+    check_dataset(out)
+    for _, episode in iter_episodes(out):
+        table = episode.tables["corrections"]
+        labels = episode.extras["intv_labels"]
+        for step in table["step"]:
+            assert (labels[max(0, step - 15):step] == -10).all()
+        assert (labels == -10).sum() == sum(min(15, s) for s in table["step"])
+        assert table["state"].shape == (len(table["step"]), episode.states.shape[1])
+
+
+def test_bad_interaction_input(can_policy: Path, tmp_path: Path) -> None:
+    out = str(tmp_path / "x.hdf5")
+    result = _olaf("interact", "--task", "square", "--policy", str(can_policy), "--n", "1", "--out", out)
+    assert result.returncode == 2 and "trained for task 'can', not 'square'" in result.stderr
+    result = _olaf("interact", "--task", "can", "--policy", str(can_policy), "--user", "robot", "--out", out)
+    assert result.returncode == 2 and "unknown user 'robot'; known: simulated" in result.stderr
+    result = _olaf("interact", "--task", "can", "--policy", str(can_policy), "--feedback", "loud", "--out", out)
+    assert result.returncode == 2 and "unknown feedback kind 'loud'" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_killed_interaction_keeps_finished_episodes(can_policy: Path, tmp_path: Path) -> None:
+    out = tmp_path / "interactions.hdf5"
+    proc = subprocess.Popen([sys.executable, "-m", "olaf.cli", "interact", "--task", "can", "--policy",
+                             str(can_policy), "--n", "100", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    parts = out.with_name(out.name + ".parts")
+    deadline = time.time() + 180
+    while time.time() < deadline and not (parts.exists() and len(list(parts.glob("demo_*.hdf5"))) >= 2):
+        time.sleep(0.2)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.communicate(timeout=30)
+    report = check_dataset(out)
+    assert report.episodes >= 2

@@ -1,0 +1,104 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from olaf.envs import make_env, make_expert
+from olaf.interact import ExpertActor, label_episode, run_interaction_episode
+from olaf.users import phrases
+from olaf.users.simulated import SimulatedUser, SimulatedUserConfig
+
+
+@pytest.mark.parametrize("task", ["can", "square", "threading", "coffee"])
+def test_no_stop_for_an_expert_that_succeeds(task: str) -> None:
+    env = make_env(task)
+    actor = ExpertActor(make_expert(env))
+    user = SimulatedUser(SimulatedUserConfig(feedback="long"))
+    for seed in range(3):
+        episode = run_interaction_episode(env, actor, user, seed=seed)
+        assert episode.attrs["success"], f"{task} seed {seed}: expert failed"
+        assert episode.attrs["stops"] == 0, episode.tables["corrections"]["text"]
+    env.close()
+
+
+class DriftingExpert(ExpertActor):
+    """The expert, but from step 15 it also drifts hard to the robot's right (-y)."""
+
+    def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        action = super().act(obs)
+        self.t = getattr(self, "t", 0) + 1
+        if self.t > 15:
+            action[1] = -1.0
+        return action
+
+    def reset(self, seed: int) -> None:
+        super().reset(seed)
+        self.t = 0
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_drift_is_stopped_within_the_reaction_delay_and_named(seed: int) -> None:
+    env = make_env("can")
+    config = SimulatedUserConfig(feedback="long", delay_steps=(20, 40))
+    episode = run_interaction_episode(env, DriftingExpert(make_expert(env)), SimulatedUser(config), seed=seed)
+    table = episode.tables["corrections"]
+    assert len(table["step"]) == 1, "the user should stop the drifting robot once"
+    step, onset, delay = int(table["step"][0]), int(table["onset"][0]), int(table["delay"][0])
+    assert 15 < onset <= 15 + 15, "the drift should be noticed within a few steps"
+    assert 20 <= delay <= 40 and step == onset + delay
+    assert len(episode) == step, "without intervention the episode ends at the stop"
+    assert table["mistake"][0] in ("lateral_drift", "moving_away")
+    assert "to your left" in table["text"][0], table["text"][0]
+    assert '"axis": "y", "sign": 1' in table["intent"][0]
+    env.close()
+
+
+def test_short_feedback_is_object_centric_and_seeded() -> None:
+    env = make_env("can")
+    texts = []
+    for _ in range(2):
+        user = SimulatedUser(SimulatedUserConfig(feedback="short"))
+        episode = run_interaction_episode(env, DriftingExpert(make_expert(env)), user, seed=4)
+        texts.append(str(episode.tables["corrections"]["text"][0]))
+    assert texts[0] == texts[1]
+    assert "can" in texts[0] and "left" not in texts[0]
+    env.close()
+
+
+def test_intervention_hands_control_back() -> None:
+    env = make_env("can")
+    user = SimulatedUser(SimulatedUserConfig(feedback="long", intervene=True, intervention_steps=(30, 30)))
+    episode = run_interaction_episode(env, DriftingExpert(make_expert(env)), user, seed=0, max_stops=2)
+    modes = episode.action_modes
+    first = int(np.argmax(modes == 1))
+    assert first == int(episode.tables["corrections"]["step"][0])
+    assert np.all(modes[first:first + 30] == 1)
+    assert len(modes) > first + 30 and modes[first + 30] == 0, "the robot should be back in control"
+    labels = episode.extras["intv_labels"]
+    assert np.all(labels[first - 15:first] == -10) and np.all(labels[first:first + 30] == 1)
+    env.close()
+
+
+def test_labels_at_the_episode_edges() -> None:
+    modes = np.zeros(8, dtype=np.int8)
+    np.testing.assert_array_equal(label_episode(modes, [5], k=15), [-10] * 5 + [0] * 3)
+    modes = np.array([0] * 20 + [1] * 5 + [0] * 5, dtype=np.int8)
+    labels = label_episode(modes, [20, 28], k=4)
+    np.testing.assert_array_equal(labels[16:20], [-10] * 4)
+    np.testing.assert_array_equal(labels[20:25], [1] * 5)
+    np.testing.assert_array_equal(labels[25:28], [-10] * 3)  # intervention steps keep their label
+    assert labels[15] == 0 and labels[29] == 0
+
+
+def test_every_situation_has_at_least_ten_phrasings() -> None:
+    for book in (phrases.LONG, phrases.SHORT):
+        for family, templates in book.items():
+            assert len(set(templates)) >= 10, family
+    assert set(phrases.FAMILY.values()) <= set(phrases.LONG) & set(phrases.SHORT)
+
+
+def test_user_config_rejects_bad_values() -> None:
+    with pytest.raises(ValueError, match="feedback"):
+        SimulatedUserConfig(feedback="medium")
+    with pytest.raises(ValueError, match="delay_steps"):
+        SimulatedUserConfig(delay_steps=(40, 20))
