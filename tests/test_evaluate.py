@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from olaf.errors import OlafError
-from olaf.evaluate import evaluate
+from olaf.evaluate import evaluate, mean_std
 
 
 def test_evaluation_on_fixed_seeds_is_deterministic(can_policy: Path) -> None:
@@ -67,3 +67,22 @@ def test_cli_train_then_eval(can_demos: Path, tmp_path: Path) -> None:
     result = _olaf("eval", "--policy", str(out), "--n", "1", "--json", str(tmp_path / "r.json"))
     assert result.returncode == 0, result.stderr
     assert "can: success" in result.stdout and (tmp_path / "r.json").exists()
+
+
+def test_mean_std_formats_like_the_paper() -> None:
+    assert mean_std([0.7, 0.74, 0.78]) == "74.0 ± 3.3"
+
+
+def test_tiny_image_policy_trains_and_rolls_out(tmp_path: Path) -> None:
+    from olaf.collect import CollectConfig, collect_demos
+    from olaf.train import TrainConfig, train
+
+    demos = tmp_path / "camera_demos.hdf5"
+    collect_demos(CollectConfig(task="can", n=1, cameras=True), demos, progress=False)
+    keys = ["robot0_eef_pos", "robot0_gripper_qpos", "agentview_image", "robot0_eye_in_hand_image"]
+    config = TrainConfig(data=[str(demos)], policy="transformer-gmm", preset="cpu", epochs=1, steps_per_epoch=3,
+                         policy_overrides={"obs_keys": keys, "embed_dim": 16, "num_layers": 1, "num_heads": 2,
+                                           "context": 2, "resnet_width": 8, "batch_size": 4})
+    train(config, tmp_path / "run", progress=False)
+    result = evaluate(tmp_path / "run", n=1, horizon=8, progress=False)
+    assert result.n == 1 and result.episodes[0]["length"] == 8

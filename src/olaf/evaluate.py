@@ -44,6 +44,12 @@ class EvalResult:
                 f"mean length {self.mean_length:.0f} steps ({self.seconds:.0f} s)")
 
 
+def mean_std(rates: list[float]) -> str:
+    """Success rates over seeds as the paper prints them: mean +/- std in percent."""
+    values = 100.0 * np.asarray(rates, dtype=np.float64)
+    return f"{values.mean():.1f} ± {values.std():.1f}"
+
+
 def check_task(info: PolicyInfo, task: str) -> None:
     if info.task != task:
         raise OlafError(f"the policy was trained for task {info.task!r}, not {task!r}")

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from olaf.envs import geometry
-from olaf.envs.base import TaskEnv, cm
+from olaf.envs.base import PretrainDefaults, TaskEnv, cm
 from olaf.envs.expert import CLOSE, OPEN, ScriptedExpert
 
 
@@ -21,6 +21,12 @@ class PickPlaceCan(TaskEnv):
         "in the marked quadrant of the bin on its left."
     )
     object_noun = "can"
+    pretrain = PretrainDefaults(
+        demos=35, noise=0.3, jitter=0.01,
+        failures="60% success (30 rollouts, seed 0). Most failures never grasp the can: the gripper "
+                 "hovers beside it, drifts sideways or descends off-centre (ended in approach); a few "
+                 "lose or misplace the can on the way to the other bin.",
+    )
     stage_goals = {
         "approach": ("can", "get above the can"),
         "grasp": ("can", "grab the can"),

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from olaf.envs.base import TaskEnv, cm, deg
+from olaf.envs.base import PretrainDefaults, TaskEnv, cm, deg
 from olaf.envs.expert import CLOSE, OPEN, ScriptedExpert
 from olaf.envs.tabletop import TabletopTask
 
@@ -54,6 +54,12 @@ class Coffee(TaskEnv):
     )
 
     object_noun = "pod"
+    pretrain = PretrainDefaults(
+        demos=20, noise=0.3, jitter=0.01,
+        failures="43% success (30 rollouts, seed 0; 30% with 35 demos). Most failures carry the pod "
+                 "to the machine but miss the holder or drop it beside it (ended in insert); a few "
+                 "never grasp the pod or leave the lid open.",
+    )
     stage_goals = {
         "approach": ("pod", "get above the pod"),
         "grasp": ("pod", "grab the pod"),

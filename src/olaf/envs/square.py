@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from olaf.envs import geometry
-from olaf.envs.base import TaskEnv, cm, deg
+from olaf.envs.base import PretrainDefaults, TaskEnv, cm, deg
 from olaf.envs.expert import CLOSE, OPEN, ScriptedExpert
 
 
@@ -22,6 +22,11 @@ class NutAssemblySquare(TaskEnv):
         "The nut has a handle to be grasped."
     )
     object_noun = "nut"
+    pretrain = PretrainDefaults(
+        demos=50, noise=0.2, jitter=0.005,
+        failures="43% success (30 rollouts, seed 0). Failures: never gets a grip on the handle "
+                 "(approach), stalls over the peg misaligned (align), or loses the nut while lifting.",
+    )
     stage_goals = {
         "approach": ("handle", "get above the nut's handle"),
         "grasp": ("handle", "grab the handle"),
