@@ -19,12 +19,12 @@ import torch
 from olaf.data.sequence import SequenceDataset
 from olaf.envs import make_env
 from olaf.policies import POLICY_CONFIGS
-from olaf.policies.base import Normalization
+from olaf.policies.base import BCPolicy, Normalization
 from olaf.policies.checkpoint import build_policy
 from olaf.policies.runner import PolicyRunner
 
 
-def train_speed(policy_name: str, preset: str, data_path: str, steps: int) -> tuple[float, int, float]:
+def train_speed(policy_name: str, preset: str, data_path: str, steps: int) -> tuple[float, int, float, BCPolicy]:
     config = POLICY_CONFIGS.load(policy_name).preset(preset)
     data = SequenceDataset([data_path], config.obs_keys, config.history)
     policy = build_policy(policy_name, asdict(config), data.obs_shapes, Normalization.fit(data.obs))
@@ -49,7 +49,7 @@ def train_speed(policy_name: str, preset: str, data_path: str, steps: int) -> tu
     return config.batch_size / seconds, n_params, seconds, policy
 
 
-def rollout_speed(task: str, policy, steps: int) -> tuple[float, float]:
+def rollout_speed(task: str, policy: BCPolicy, steps: int) -> tuple[float, float]:
     env = make_env(task)
     env.reset(seed=0)
     rng = np.random.default_rng(0)

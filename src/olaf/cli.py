@@ -80,8 +80,11 @@ def _cmd_train(args: argparse.Namespace) -> int:
 def _cmd_eval(args: argparse.Namespace) -> int:
     import json
 
+    import torch
+
     from olaf.evaluate import evaluate
 
+    torch.set_num_threads(args.threads)
     result = evaluate(args.policy, args.task, n=args.n, seed=args.seed, workers=args.workers,
                       video_dir=args.video, videos=args.videos)
     print(result.text())
@@ -174,6 +177,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--video", metavar="DIR", help="write MP4s of the first rollouts to DIR")
     p.add_argument("--videos", type=int, default=3, help="how many rollouts to record (default 3)")
     p.add_argument("--json", metavar="FILE", help="also write the result as JSON")
+    p.add_argument("--threads", type=_positive_int, default=1, help="torch threads (default 1)")
     p.set_defaults(func=_cmd_eval)
 
     p = sub.add_parser("pretrain", help="demos + BC with the task's calibrated defaults (30-75%% success)")

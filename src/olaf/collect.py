@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import signal
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
 
 from tqdm import tqdm
 
+from olaf.config import Terminated, stop_on_sigterm
 from olaf.data.episode import Episode, EpisodeRecorder
 from olaf.data.hdf5 import DatasetWriter, check_output_path
 from olaf.data.schema import ActionMode
@@ -80,14 +79,6 @@ def run_expert_episode(env: TaskEnv, expert: ScriptedExpert, seed: int) -> Episo
     return recorder.finish({"seed": seed, "success": success, "source": "expert"})
 
 
-class _Terminated(Exception):
-    pass
-
-
-def _raise_terminated(signum: int, frame: Any) -> None:
-    raise _Terminated()
-
-
 def collect_demos(config: CollectConfig, out: str | Path, overwrite: bool = False,
                   progress: bool = True) -> CollectSummary:
     """Run the expert until ``n`` demos are kept (failed episodes are dropped unless asked).
@@ -100,28 +91,27 @@ def collect_demos(config: CollectConfig, out: str | Path, overwrite: bool = Fals
     expert = make_expert(env, ExpertConfig(noise=config.noise, jitter=config.jitter), seed=config.seed)
     writer = DatasetWriter(out, env.env_args(), overwrite=overwrite,
                            attrs={"olaf_collect": asdict(config)})
-    previous = signal.signal(signal.SIGTERM, _raise_terminated)
     start = time.time()
     attempts = successes = 0
     lengths: list[int] = []
     interrupted = False
     bar = tqdm(total=config.n, desc=f"collect {config.task}", unit="demo", disable=not progress)
     try:
-        while len(writer) < config.n and attempts < config.attempts:
-            episode = run_expert_episode(env, expert, seed=config.seed + attempts)
-            attempts += 1
-            successes += int(episode.attrs["success"])
-            if episode.attrs["success"] or config.keep_failures:
-                writer.add(episode)
-                lengths.append(len(episode))
-                bar.update(1)
-            bar.set_postfix(success=f"{successes}/{attempts}")
-    except (KeyboardInterrupt, _Terminated):
+        with stop_on_sigterm():
+            while len(writer) < config.n and attempts < config.attempts:
+                episode = run_expert_episode(env, expert, seed=config.seed + attempts)
+                attempts += 1
+                successes += int(episode.attrs["success"])
+                if episode.attrs["success"] or config.keep_failures:
+                    writer.add(episode)
+                    lengths.append(len(episode))
+                    bar.update(1)
+                bar.set_postfix(success=f"{successes}/{attempts}")
+    except (KeyboardInterrupt, Terminated):
         interrupted = True
     finally:
         bar.close()
         writer.close()
-        signal.signal(signal.SIGTERM, previous)
         env.close()
     return CollectSummary(
         path=str(out),

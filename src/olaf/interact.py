@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import collections
 import json
-import signal
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -21,6 +20,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from olaf.config import Terminated, stop_on_sigterm
 from olaf.data.episode import Episode, EpisodeRecorder
 from olaf.data.hdf5 import DatasetWriter, check_output_path
 from olaf.data.schema import CORRECTIONS_KEY, INTV_LABELS_KEY, ActionMode, IntvLabel
@@ -176,14 +176,6 @@ class InteractSummary:
                 f"{self.successes} successes")
 
 
-class _Terminated(Exception):
-    pass
-
-
-def _raise_terminated(signum: int, frame: Any) -> None:
-    raise _Terminated()
-
-
 def make_user(config: InteractConfig) -> User:
     from olaf.users.simulated import SimulatedUserConfig
 
@@ -207,23 +199,22 @@ def interact(config: InteractConfig, out: str | Path, overwrite: bool = False, p
     runner = PolicyRunner(policy)
     writer = DatasetWriter(out, env.env_args(), overwrite=overwrite, attrs={"olaf_interact": asdict(config)})
     summary = InteractSummary(path=str(out))
-    previous = signal.signal(signal.SIGTERM, _raise_terminated)
     start = time.time()
     bar = tqdm(total=config.n, desc=f"interact {config.task}", unit="ep", disable=not progress)
     try:
-        for i in range(config.n):
-            seed = INTERACT_SEED_BASE + config.seed * 10_000 + i
-            episode = run_interaction_episode(env, runner, user, seed, k=config.k, max_stops=config.max_stops)
-            writer.add(episode)
-            summary.add(episode)
-            bar.update(1)
-            bar.set_postfix(stops=summary.stops, success=summary.successes)
-    except (KeyboardInterrupt, _Terminated):
+        with stop_on_sigterm():
+            for i in range(config.n):
+                seed = INTERACT_SEED_BASE + config.seed * 10_000 + i
+                episode = run_interaction_episode(env, runner, user, seed, k=config.k, max_stops=config.max_stops)
+                writer.add(episode)
+                summary.add(episode)
+                bar.update(1)
+                bar.set_postfix(stops=summary.stops, success=summary.successes)
+    except (KeyboardInterrupt, Terminated):
         summary.interrupted = True
     finally:
         bar.close()
         writer.close()
-        signal.signal(signal.SIGTERM, previous)
         env.close()
     summary.seconds = time.time() - start
     return summary

@@ -21,6 +21,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from olaf.config import strict_from_dict
 from olaf.data.sequence import SequenceDataset
 from olaf.errors import OlafError
 from olaf.policies import POLICY_CONFIGS
@@ -67,10 +68,7 @@ class TrainConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
-        unknown = set(data) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ValueError(f"unknown TrainConfig keys: {sorted(unknown)}")
-        return cls(**data)
+        return strict_from_dict(cls, data)
 
 
 def _epoch_generator(seed: int, epoch: int) -> torch.Generator:

@@ -102,3 +102,15 @@ def test_user_config_rejects_bad_values() -> None:
         SimulatedUserConfig(feedback="medium")
     with pytest.raises(ValueError, match="delay_steps"):
         SimulatedUserConfig(delay_steps=(40, 20))
+
+
+def test_vague_and_wrong_corrections_at_set_rates() -> None:
+    env = make_env("can")
+    vague = SimulatedUser(SimulatedUserConfig(feedback="long", vague_rate=1.0))
+    table = run_interaction_episode(env, DriftingExpert(make_expert(env)), vague, seed=0).tables["corrections"]
+    assert table["text"][0] in phrases.VAGUE and '"vague": true' in table["intent"][0]
+    wrong = SimulatedUser(SimulatedUserConfig(feedback="long", wrong_rate=1.0))
+    table = run_interaction_episode(env, DriftingExpert(make_expert(env)), wrong, seed=0).tables["corrections"]
+    assert "to your right" in table["text"][0], table["text"][0]  # the truth is left
+    assert '"axis": "y", "sign": 1' in table["intent"][0] and '"wrong": true' in table["intent"][0]
+    env.close()

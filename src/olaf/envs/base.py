@@ -16,6 +16,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from olaf.config import strict_from_dict
 from olaf.envs import geometry
 from olaf.envs.robosuite_import import basic_panda_controller, robosuite
 from olaf.errors import OlafError
@@ -47,10 +48,7 @@ class EnvConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> EnvConfig:
-        unknown = set(data) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ValueError(f"unknown EnvConfig keys: {sorted(unknown)}")
-        return cls(**data)
+        return strict_from_dict(cls, data)
 
 
 @dataclass(frozen=True)

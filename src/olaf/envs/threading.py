@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from olaf.envs import geometry
-from olaf.envs.base import TaskEnv, cm, deg
+from olaf.envs.base import PretrainDefaults, TaskEnv, cm, deg
 from olaf.envs.expert import CLOSE, OPEN, ScriptedExpert
 from olaf.envs.tabletop import TabletopTask
 
@@ -38,6 +38,12 @@ class Threading(TaskEnv):
     )
 
     object_noun = "needle"
+    pretrain = PretrainDefaults(
+        demos=15, noise=0.2, jitter=0.005,
+        failures="37% success (30 rollouts, seed 0). Most failures hold the needle near the ring but "
+                 "never line it up (ended in align: too high or low, or pointing past the ring); some "
+                 "miss the handle.",
+    )
     stage_goals = {
         "approach": ("handle", "get above the needle's handle"),
         "grasp": ("handle", "grab the handle"),

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 import torch
 from torch import nn
 
+from olaf.config import strict_from_dict
 from olaf.policies.gmm import GMMHead
 from olaf.policies.resnet import ImageEncoder
 
@@ -54,11 +55,7 @@ class PolicyConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> PolicyConfig:
-        known = {f.name for f in fields(cls)}
-        unknown = set(data) - known
-        if unknown:
-            raise ValueError(f"unknown {cls.__name__} keys: {sorted(unknown)}; known: {sorted(known)}")
-        return cls(**data)
+        return strict_from_dict(cls, data)
 
     @classmethod
     def preset(cls, name: str, **overrides: Any) -> PolicyConfig:
