@@ -62,6 +62,7 @@ class ScriptedExpert(ABC):
         self.phase_steps = 0
         self._offset = self._sample_offset()
         self.memory: dict[str, object] = {}
+        self.target: np.ndarray | None = None  # where the last servo action was heading
 
     def first_phase(self) -> str:
         return "start"
@@ -106,6 +107,7 @@ class ScriptedExpert(ABC):
     ) -> np.ndarray:
         """Action that moves the end effector toward a top-down pose with the given yaw."""
         target = np.asarray(target_pos, dtype=np.float64) + (self._offset if jitter else 0.0)
+        self.target = target
         delta = (target - self.env.eef_pos) / POS_SCALE * self.config.gain
         norm = np.linalg.norm(delta)
         if norm > max_speed:

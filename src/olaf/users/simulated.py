@@ -24,6 +24,8 @@ from olaf.users import phrases
 from olaf.users.base import FEEDBACK_KINDS, Correction, User
 
 MISTAKES = tuple(phrases.FAMILY)
+DWELL_PHASES = ("close", "release", "lift")
+HOVER_PHASES = ("approach",)
 TRANSLATION_AXES = ("x", "y", "z")
 
 
@@ -36,7 +38,8 @@ class SimulatedUserConfig:
     intervene: bool = False
     intervention_steps: tuple[int, int] = (30, 60)
     # detection thresholds (steps a symptom must persist)
-    wrong_direction_steps: int = 6
+    wrong_direction_steps: int = 10
+    away_margin: float = 0.025  # metres the robot must recede from the expert's target
     stall_steps: int = 25
     gripper_steps: int = 4
     yaw_steps: int = 12
@@ -60,59 +63,79 @@ def dominant_motion(reference: np.ndarray) -> tuple[str, int]:
 
 
 class MistakeDetector:
-    """Compares the robot's recent motion and gripper use with the reference action."""
+    """Compares the robot's recent progress and gripper use with the shadow expert's."""
 
     def __init__(self, config: SimulatedUserConfig) -> None:
         self.config = config
         self.reset()
 
     def reset(self) -> None:
-        self.positions: deque[np.ndarray] = deque(maxlen=6)
+        window = self.config.wrong_direction_steps + 1
+        self.positions: deque[np.ndarray] = deque(maxlen=window)
+        self.distances: deque[float] = deque(maxlen=window)
+        self.phase = ""
         self.yaws: deque[float] = deque(maxlen=6)
-        self.openings: deque[float] = deque(maxlen=3)
         self.was_holding = 0
-        self.counts = {name: 0 for name in ("away", "stall", "close", "open", "yaw")}
+        self.counts = {name: 0 for name in ("stall", "close", "open", "yaw")}
 
     def _count(self, name: str, condition: bool) -> int:
         self.counts[name] = self.counts[name] + 1 if condition else 0
         return self.counts[name]
 
+    def _track_goal(self, phase: str, target: np.ndarray | None, eef: np.ndarray) -> None:
+        """Distances to the shadow expert's current target, restarted when its phase changes."""
+        if target is None:
+            return
+        if self.phase != phase:
+            self.phase = phase
+            self.positions.clear()
+            self.distances.clear()
+        self.positions.append(eef)
+        # Approaching means getting over the object: coming down early is not moving away.
+        axes = slice(0, 2) if phase in HOVER_PHASES else slice(0, 3)
+        self.distances.append(float(np.linalg.norm((eef - target)[axes])))
+
     def update(self, env: TaskEnv, action: np.ndarray, reference: np.ndarray, holding: bool,
-               releasing: bool) -> str | None:
+               releasing: bool, phase: str, target: np.ndarray | None) -> str | None:
         cfg = self.config
-        self.positions.append(env.eef_pos)
+        eef = env.eef_pos
+        self._track_goal(phase, target, eef)
         self.yaws.append(yaw_of(env.eef_mat))
-        self.openings.append(env.gripper_opening)
         dropped = self.was_holding >= 5 and not holding and not releasing
         self.was_holding = self.was_holding + 1 if holding else 0
         if dropped:
             return "dropped_object"
-        if len(self.positions) < self.positions.maxlen:
-            return None
-        velocity = (self.positions[-1] - self.positions[0]) / (len(self.positions) - 1)
-        speed = float(np.linalg.norm(velocity))
         wanted = reference[:3]
         wants_motion = float(np.linalg.norm(wanted)) > 0.25
-        cosine = float(velocity @ wanted) / (speed * float(np.linalg.norm(wanted)) + 1e-9)
-        # Both what the robot does and what it asks for must disagree with the reference: the
-        # arm's motion lags its commands by several steps, so motion alone misjudges turns.
-        commanded = float(action[:3] @ wanted) / (float(np.linalg.norm(action[:3]) * np.linalg.norm(wanted)) + 1e-9)
-        away = wants_motion and speed > 0.0015 and cosine < 0.0 and commanded < 0.3
-        if self._count("away", away) >= cfg.wrong_direction_steps:
-            return "lateral_drift" if int(np.argmax(np.abs(velocity))) == 1 else "moving_away"
+        if len(self.distances) == self.distances.maxlen:
+            receding = self.distances[-1] - self.distances[0]
+            commanded = float(action[:3] @ wanted) / (
+                float(np.linalg.norm(action[:3]) * np.linalg.norm(wanted)) + 1e-9)
+            # Moving away from where the expert is heading (by away_margin over the window), while
+            # also asking to: the arm's motion lags its commands, so motion alone misjudges turns.
+            at_object = not holding and float(np.linalg.norm(env.grasp_pos - eef)) < 0.025
+            settling = phase in DWELL_PHASES or at_object  # grasping or letting go takes its time
+            if (wants_motion and not settling and receding > cfg.away_margin and self.distances[-1] > 0.03
+                    and commanded < 0.3):
+                drift = np.abs(self.positions[-1] - self.positions[0])
+                self.distances.clear()
+                return "lateral_drift" if int(np.argmax(drift)) == 1 else "moving_away"
+        speed = (float(np.linalg.norm(self.positions[-1] - self.positions[-2]))
+                 if len(self.positions) >= 2 else 1.0)
         if self._count("stall", wants_motion and speed < 0.0008) >= cfg.stall_steps:
             return "stalling"
         robot_closes, reference_opens = action[6] > 0, reference[6] < 0
-        far = float(np.linalg.norm(env.grasp_pos - env.eef_pos)) > 0.03
+        far = float(np.linalg.norm(env.grasp_pos - eef)) > 0.03
         if self._count("close", robot_closes and reference_opens and far and not holding) >= cfg.gripper_steps:
             return "early_close"
         if self._count("open", holding and not robot_closes and not reference_opens) >= cfg.gripper_steps:
             return "opened_while_carrying"
+        # Misaligned where it matters: the expert has (nearly) arrived and only needs to turn.
         turn = math.remainder(self.yaws[-1] - self.yaws[0], 2 * math.pi)
-        wants_turn = abs(reference[5]) > 0.3
+        only_turn = abs(reference[5]) > 0.3 and float(np.linalg.norm(wanted)) < 0.35
         turning_right_way = turn * reference[5] > 0 and abs(turn) > 0.01
         asks_right_way = action[5] * reference[5] > 0 and abs(action[5]) > 0.1
-        if self._count("yaw", wants_turn and not (turning_right_way or asks_right_way)) >= cfg.yaw_steps:
+        if self._count("yaw", only_turn and not (turning_right_way or asks_right_way)) >= cfg.yaw_steps:
             return "yaw_misalignment"
         return None
 
@@ -147,7 +170,8 @@ class SimulatedUser(User):
         reference = self.reference(env)
         holding = bool(env.holding())
         releasing = self.shadow.phase in ("release", "retreat", "rise", "reach_lid", "push_lid")
-        mistake = self.detector.update(env, action, reference, holding, releasing)
+        mistake = self.detector.update(env, action, reference, holding, releasing, self.shadow.phase,
+                                       self.shadow.target)
         if self.pending is None and mistake is not None:
             low, high = self.config.delay_steps
             self.onset = env.t
@@ -208,7 +232,10 @@ class SimulatedUser(User):
         elif float(np.linalg.norm(reference[:3])) < 0.05 and mistake == "opened_while_carrying":
             motion = None
         else:
-            axis, sign = dominant_motion(reference)
+            lateral = reference.copy()
+            if self.shadow.phase in HOVER_PHASES and float(np.linalg.norm(reference[:2])) > 0.2:
+                lateral[2] = 0.0  # over the object first: say which way, not "up"
+            axis, sign = dominant_motion(lateral)
             motion = {"axis": axis, "sign": sign}
         return {"mistake": mistake, "stage": stage, "target": obj, "gripper": gripper, "motion": motion}
 
