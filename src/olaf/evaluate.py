@@ -134,8 +134,15 @@ def evaluate(checkpoint: str | Path, task: str | None = None, n: int = 50, seed:
     else:
         chunks = [seeds[i::workers] for i in range(workers)]
         jobs = [(str(checkpoint), task, c, horizon, vdir, video_seeds) for c in chunks if c]
-        with mp.get_context("spawn").Pool(len(jobs)) as pool:
+        pool = mp.get_context("spawn").Pool(len(jobs))
+        try:
             parts = pool.map(_worker, jobs)
+        except BaseException:
+            pool.terminate()
+            raise
+        finally:
+            pool.close()  # workers exit on their own: terminate() would leak their semaphores
+            pool.join()
         episodes = sorted((e for part, _ in parts for e in part), key=lambda e: e["seed"])
         written = sorted(v for _, vs in parts for v in vs)
     return EvalResult(

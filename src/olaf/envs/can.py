@@ -22,18 +22,11 @@ class PickPlaceCan(TaskEnv):
     )
     object_noun = "can"
     pretrain = PretrainDefaults(
-        demos=35, noise=0.3, jitter=0.01,
-        failures="60% success (30 rollouts, seed 0). Most failures never grasp the can: the gripper "
-                 "hovers beside it, drifts sideways or descends off-centre (ended in approach); a few "
-                 "lose or misplace the can on the way to the other bin.",
+        demos=20, noise=0.3, jitter=0.01,
+        failures="37% success (30 rollouts, seed 0). Most failures never grasp the can: the gripper "
+                 "hovers beside it, drifts sideways or comes down off-centre (ended in approach or "
+                 "grasp); a few lose the can while lifting it.",
     )
-    stage_goals = {
-        "approach": ("can", "get above the can"),
-        "grasp": ("can", "grab the can"),
-        "lift": ("other bin", "lift the can out of the bin"),
-        "carry": ("other bin", "bring the can over the other bin"),
-        "place": ("other bin", "put the can down in the other bin"),
-    }
     can_body = "Can_main"
     target_index = 3  # the can's quadrant in robosuite's bin2 placements
 
