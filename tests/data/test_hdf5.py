@@ -200,3 +200,15 @@ def test_killed_collection_leaves_a_valid_file(tmp_path: Path) -> None:
     report = check_dataset(out)  # the index links the shards that were finished
     assert report.episodes >= 2
     assert len(list(iter_episodes(out))) == report.episodes
+
+
+def test_interrupts_wait_for_the_write_to_finish() -> None:
+    from olaf.data.hdf5 import _signals_deferred
+
+    finished = False
+    with pytest.raises(KeyboardInterrupt):
+        with _signals_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+            finished = True
+    assert finished

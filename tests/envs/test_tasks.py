@@ -111,3 +111,11 @@ def test_two_camera_envs_in_one_process_render_their_own_scenes() -> None:
     assert not np.array_equal(again, second.obs["agentview_image"])
     first.close()
     second.close()
+
+
+@pytest.mark.parametrize("task", ALL_TASKS)
+def test_every_stage_has_words_for_corrections(task: str) -> None:
+    cls = TASKS.load(task)
+    assert set(cls.stage_goals) == set(cls.stages)
+    assert all(obj and purpose for obj, purpose in cls.stage_goals.values())
+    assert cls.object_noun

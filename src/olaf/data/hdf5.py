@@ -9,9 +9,12 @@ is killed. :meth:`DatasetWriter.close` then folds the shards into one self-conta
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
+import signal
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -75,6 +78,29 @@ def _write_root_attrs(data: h5py.Group, root: h5py.File, env_args: dict[str, Any
         data.attrs[name] = json.dumps(value) if isinstance(value, (dict, list)) else value
 
 
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Hold Ctrl-C and SIGTERM until the block is done: an interrupt inside HDF5's C code can
+    leave the library unable to write the final file. The signal is delivered right after."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = {sig: signal.signal(sig, lambda signum, frame: caught.append(signum))
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        if caught:
+            handler = previous[caught[0]]
+            if callable(handler):
+                handler(caught[0], None)
+            elif handler == signal.SIG_DFL:
+                os.kill(os.getpid(), caught[0])
+
+
 class DatasetWriter:
     """Append episodes to a dataset file; safe against interruption at any point."""
 
@@ -108,11 +134,12 @@ class DatasetWriter:
         name = episode_name(len(self._episodes))
         shard = self.parts / f"{name}.hdf5"
         tmp = shard.with_suffix(".tmp")
-        with h5py.File(tmp, "w") as f:
-            _write_episode(f.create_group(name), episode, self.compress_images)
-        os.replace(tmp, shard)
-        self._episodes.append((name, len(episode)))
-        self._write_index()
+        with _signals_deferred():
+            with h5py.File(tmp, "w") as f:
+                _write_episode(f.create_group(name), episode, self.compress_images)
+            os.replace(tmp, shard)
+            self._episodes.append((name, len(episode)))
+            self._write_index()
         return name
 
     def _write_index(self) -> None:
@@ -129,6 +156,10 @@ class DatasetWriter:
         if self._closed:
             return
         self._closed = True
+        with _signals_deferred():
+            self._fold()
+
+    def _fold(self) -> None:
         tmp = self.path.with_name(self.path.name + ".tmp")
         with h5py.File(tmp, "w") as f:
             data = f.create_group("data")

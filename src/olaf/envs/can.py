@@ -27,6 +27,13 @@ class PickPlaceCan(TaskEnv):
                  "hovers beside it, drifts sideways or comes down off-centre (ended in approach or "
                  "grasp); a few lose the can while lifting it.",
     )
+    stage_goals = {
+        "approach": ("can", "get above the can"),
+        "grasp": ("can", "grab the can"),
+        "lift": ("other bin", "lift the can out of the bin"),
+        "carry": ("other bin", "bring the can over the other bin"),
+        "place": ("other bin", "put the can down in the other bin"),
+    }
     can_body = "Can_main"
     target_index = 3  # the can's quadrant in robosuite's bin2 placements
 

@@ -55,10 +55,9 @@ class Coffee(TaskEnv):
 
     object_noun = "pod"
     pretrain = PretrainDefaults(
-        demos=20, noise=0.3, jitter=0.01,
-        failures="43% success (30 rollouts, seed 0; 30% with 35 demos). Most failures carry the pod "
-                 "to the machine but miss the holder or drop it beside it (ended in insert); a few "
-                 "never grasp the pod or leave the lid open.",
+        demos=20, noise=0.1, jitter=0.0,
+        failures="60% success (30 rollouts, seed 0). Most failures bring the pod to the machine but "
+                 "miss the holder or drop it beside it (ended in insert); a few leave the lid open.",
     )
     stage_goals = {
         "approach": ("pod", "get above the pod"),

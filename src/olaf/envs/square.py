@@ -27,6 +27,13 @@ class NutAssemblySquare(TaskEnv):
         failures="33% success (30 rollouts, seed 0). Failures: never gets a grip on the handle "
                  "(approach), loses the nut while lifting it, or hovers over the peg misaligned (align).",
     )
+    stage_goals = {
+        "approach": ("handle", "get above the nut's handle"),
+        "grasp": ("handle", "grab the handle"),
+        "lift": ("peg", "lift the nut off the table"),
+        "align": ("peg", "bring the nut over the peg"),
+        "insert": ("peg", "put the nut down on the peg"),
+    }
     nut_body = "SquareNut_main"
 
     def stage_descriptions(self) -> list[str]:
