@@ -89,9 +89,6 @@ class PickPlaceCan(TaskEnv):
         state["Gripper Opening"] = [int(round(self.gripper_opening * 1000))]
         return state
 
-    def text_units(self) -> str:
-        return "Positions are in cm, angles in degrees, the gripper opening in mm."
-
 
 class CanExpert(ScriptedExpert):
     """Above the can, down, close, lift, carry above the target quadrant, lower, open, retreat."""

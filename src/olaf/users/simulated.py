@@ -23,7 +23,6 @@ from olaf.envs.geometry import yaw_of
 from olaf.users import phrases
 from olaf.users.base import FEEDBACK_KINDS, Correction, User
 
-MISTAKES = tuple(phrases.FAMILY)
 DWELL_PHASES = ("close", "release", "lift")
 HOVER_PHASES = ("approach",)
 TRANSLATION_AXES = ("x", "y", "z")
