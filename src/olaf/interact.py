@@ -24,11 +24,10 @@ from olaf.config import Terminated, stop_on_sigterm
 from olaf.data.episode import Episode, EpisodeRecorder
 from olaf.data.hdf5 import DatasetWriter, check_output_path
 from olaf.data.schema import CORRECTIONS_KEY, INTV_LABELS_KEY, ActionMode, IntvLabel
-from olaf.envs import make_env
-from olaf.envs.base import EnvConfig, TaskEnv
+from olaf.envs.base import TaskEnv
 from olaf.envs.expert import ScriptedExpert
 from olaf.errors import OlafError
-from olaf.evaluate import check_task
+from olaf.evaluate import check_task, make_eval_env
 from olaf.policies.checkpoint import load_policy
 from olaf.policies.runner import PolicyRunner
 from olaf.registry import Registry
@@ -195,7 +194,7 @@ def interact(config: InteractConfig, out: str | Path, overwrite: bool = False, p
     policy, info = load_policy(config.policy)
     check_task(info, config.task)
     user = user or make_user(config)
-    env = make_env(EnvConfig(task=config.task, cameras=any(k.endswith("_image") for k in policy.config.obs_keys)))
+    env = make_eval_env(policy, config.task, horizon=None, video=False)
     runner = PolicyRunner(policy)
     writer = DatasetWriter(out, env.env_args(), overwrite=overwrite, attrs={"olaf_interact": asdict(config)})
     summary = InteractSummary(path=str(out))

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -24,6 +23,7 @@ from tqdm import tqdm
 from olaf.config import strict_from_dict
 from olaf.data.sequence import SequenceDataset
 from olaf.errors import OlafError
+from olaf.files import atomic_write
 from olaf.policies import POLICY_CONFIGS
 from olaf.policies.base import BCPolicy, Normalization
 from olaf.policies.checkpoint import build_policy, read_checkpoint, save_checkpoint
@@ -118,9 +118,8 @@ def train_epoch(policy: BCPolicy, optimizer: torch.optim.Optimizer, data: Sequen
 
 
 def _write_json(path: Path, data: Any) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2))
-    os.replace(tmp, path)
+    with atomic_write(path) as tmp:
+        tmp.write_text(json.dumps(data, indent=2))
 
 
 def _summary(evals: list[dict[str, Any]]) -> dict[str, Any]:

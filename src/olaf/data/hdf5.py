@@ -25,6 +25,7 @@ import numpy as np
 from olaf.data.episode import Episode
 from olaf.data.schema import SCHEMA_ATTR, SCHEMA_VERSION, episode_index, episode_name
 from olaf.errors import DatasetError, OlafError
+from olaf.files import atomic_write
 
 
 def check_output_path(path: str | Path, overwrite: bool) -> Path:
@@ -132,24 +133,19 @@ class DatasetWriter:
         if self._closed:
             raise RuntimeError("writer is closed")
         name = episode_name(len(self._episodes))
-        shard = self.parts / f"{name}.hdf5"
-        tmp = shard.with_suffix(".tmp")
         with _signals_deferred():
-            with h5py.File(tmp, "w") as f:
+            with atomic_write(self.parts / f"{name}.hdf5") as tmp, h5py.File(tmp, "w") as f:
                 _write_episode(f.create_group(name), episode, self.compress_images)
-            os.replace(tmp, shard)
             self._episodes.append((name, len(episode)))
             self._write_index()
         return name
 
     def _write_index(self) -> None:
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with h5py.File(tmp, "w") as f:
+        with atomic_write(self.path) as tmp, h5py.File(tmp, "w") as f:
             data = f.create_group("data")
             for name, _ in self._episodes:
                 data[name] = h5py.ExternalLink(f"{self.parts.name}/{name}.hdf5", f"/{name}")
             _write_root_attrs(data, f, self.env_args, sum(n for _, n in self._episodes), self.attrs)
-        os.replace(tmp, self.path)
 
     def close(self) -> None:
         """Fold the shards into one self-contained file (atomically) and remove them."""
@@ -160,14 +156,12 @@ class DatasetWriter:
             self._fold()
 
     def _fold(self) -> None:
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with h5py.File(tmp, "w") as f:
+        with atomic_write(self.path) as tmp, h5py.File(tmp, "w") as f:
             data = f.create_group("data")
             for name, _ in self._episodes:
                 with h5py.File(self.parts / f"{name}.hdf5", "r") as shard:
                     shard.copy(shard[name], data, name=name)
             _write_root_attrs(data, f, self.env_args, sum(n for _, n in self._episodes), self.attrs)
-        os.replace(tmp, self.path)
         shutil.rmtree(self.parts, ignore_errors=True)
 
 

@@ -321,11 +321,9 @@ class TaskEnv(ABC):
 
     def env_args(self) -> dict[str, Any]:
         """robomimic's ``env_args`` (env_name, env_type=1 for robosuite, env_kwargs)."""
-        kwargs = {k: v for k, v in self._kwargs.items() if k != "controller_configs"}
-        kwargs["controller_configs"] = self._kwargs["controller_configs"]
         return {
             "env_name": self.robosuite_env,
             "env_type": 1,
-            "env_kwargs": json.loads(json.dumps(kwargs)),
+            "env_kwargs": json.loads(json.dumps(self._kwargs)),
             "olaf": {"task": self.name, "config": asdict(self.config)},
         }

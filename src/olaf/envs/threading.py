@@ -119,16 +119,13 @@ class Threading(TaskEnv):
             return "thread"
         if self.holding():
             depth, miss = self.ring_crossing()
-            if self.needle_pos_z() < self.env.table_offset[2] + 0.05:
+            if self.object_pos[2] < self.env.table_offset[2] + 0.05:
                 return "lift"
             return "thread" if depth > -0.03 and miss < RING_INNER_RADIUS else "align"
         eef, handle = self.eef_pos, self.handle_pos
         if np.linalg.norm((eef - handle)[:2]) < 0.02 and eef[2] - handle[2] < 0.05:
             return "grasp"
         return "approach"
-
-    def needle_pos_z(self) -> float:
-        return float(self.env.sim.data.body_xpos[self.env.movable_body_id][2])
 
     def textual_state(self) -> dict[str, list[int]]:
         state = super().textual_state()

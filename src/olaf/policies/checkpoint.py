@@ -8,7 +8,6 @@ statistics, the task and env_args it was trained for, the code version, the weig
 
 from __future__ import annotations
 
-import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -17,6 +16,7 @@ import torch
 
 import olaf
 from olaf.errors import OlafError
+from olaf.files import atomic_write
 from olaf.policies import POLICIES, POLICY_CONFIGS
 from olaf.policies.base import BCPolicy, Normalization
 
@@ -57,10 +57,8 @@ def save_checkpoint(path: str | Path, policy: BCPolicy, task: str, env_args: dic
         "train_state": train_state,
         "extra": extra or {},
     }
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(payload, tmp)
-    os.replace(tmp, path)
+    with atomic_write(path) as tmp:
+        torch.save(payload, tmp)
 
 
 def read_checkpoint(path: str | Path) -> dict[str, Any]:

@@ -25,20 +25,19 @@ class GMMHead(nn.Module):
         self.scale = nn.Linear(in_dim, num_modes * action_dim)
         self.logits = nn.Linear(in_dim, num_modes)
 
-    def distribution(self, features: torch.Tensor, low_noise: bool = False) -> D.Distribution:
+    def _means(self, features: torch.Tensor) -> torch.Tensor:
         shape = (*features.shape[:-1], self.num_modes, self.action_dim)
-        means = torch.tanh(self.mean(features).reshape(shape))
-        if low_noise:
-            scales = torch.full_like(means, self.low_noise)
-        else:
-            scales = F.softplus(self.scale(features).reshape(shape)) + self.min_std
+        return torch.tanh(self.mean(features).reshape(shape))
+
+    def distribution(self, features: torch.Tensor) -> D.Distribution:
+        means = self._means(features)
+        scales = F.softplus(self.scale(features).reshape(means.shape)) + self.min_std
         components = D.Independent(D.Normal(means, scales), 1)
         return D.MixtureSameFamily(D.Categorical(logits=self.logits(features)), components)
 
     def sample(self, features: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
         """A low-noise sample: a mode drawn by its weight (with ``generator``), then its mean."""
-        shape = (*features.shape[:-1], self.num_modes, self.action_dim)
-        means = torch.tanh(self.mean(features).reshape(shape))
+        means = self._means(features)
         probs = torch.softmax(self.logits(features), dim=-1).reshape(-1, self.num_modes)
         modes = torch.multinomial(probs, 1, generator=generator).reshape(features.shape[:-1])
         index = modes[..., None, None].expand(*modes.shape, 1, self.action_dim)
