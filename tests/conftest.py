@@ -27,3 +27,13 @@ def can_policy(can_demos: Path, tmp_path_factory: pytest.TempPathFactory) -> Pat
                          policy_overrides={"hidden": [64, 64]}, epochs=1, steps_per_epoch=30)
     train(config, out, progress=False)
     return out
+
+
+@pytest.fixture(scope="session")
+def can_interactions(can_policy: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Simulated-user interaction episodes with the tiny Can policy (long feedback, K=15)."""
+    from olaf.interact import InteractConfig, interact
+
+    path = tmp_path_factory.mktemp("interactions") / "can.hdf5"
+    interact(InteractConfig(task="can", policy=str(can_policy), n=4, k=15), path, progress=False)
+    return path

@@ -46,6 +46,47 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def _critic_options(pairs: list[str]) -> dict:
+    options = _parse_overrides(pairs)
+    for key in options:
+        if "key" in key.lower() and key != "api_key_env":
+            raise OlafError("pass API keys through the environment (--option api_key_env=NAME), "
+                            "not on the command line")
+    return options
+
+
+def _cmd_relabel(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from olaf.relabel import RelabelConfig, audit_path, relabel
+
+    config = RelabelConfig(critic=args.critic, proposal=args.proposal, scale=args.scale, mode=args.mode,
+                           protocol=args.protocol, feedback=not args.no_feedback, k=args.k,
+                           temperature=args.temperature, cache_dir=None if args.no_cache else args.cache,
+                           options=_critic_options(args.option))
+    summary = relabel(args.interactions, args.out, config, overwrite=args.overwrite)
+    print(summary.text())
+    print(f"audit log: {audit_path(Path(args.out))}")
+    return 130 if summary.interrupted else 0
+
+
+def _cmd_critic_eval(args: argparse.Namespace) -> int:
+    import json
+    from pathlib import Path
+
+    from olaf.critic.evaluate import evaluate_critic, load_queries, markdown
+    from olaf.critic.proposals import Proposal
+
+    queries = load_queries(args.interactions)
+    reports = [evaluate_critic(name, queries, Proposal(), cache_dir=None if args.no_cache else args.cache,
+                               options=_critic_options(args.option) if name == "openai" else None,
+                               no_feedback=args.no_feedback) for name in args.critic or ["embedded"]]
+    print(markdown(reports))
+    if args.json:
+        Path(args.json).write_text(json.dumps([r.to_dict() for r in reports], indent=1))
+    return 0
+
+
 def _parse_overrides(pairs: list[str]) -> dict:
     """``key=value`` pairs, values parsed as JSON where they can be (numbers, lists, booleans)."""
     import json
@@ -208,6 +249,40 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output HDF5 file")
     p.add_argument("--overwrite", action="store_true")
     p.set_defaults(func=_cmd_interact)
+
+    from olaf.critic import CRITICS
+    from olaf.critic.cache import DEFAULT_CACHE
+    from olaf.critic.llm import PROTOCOLS
+    from olaf.critic.proposals import PROPOSALS
+    from olaf.relabel import MODES
+
+    def critic_args(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--cache", default=str(DEFAULT_CACHE), help="answer cache folder (default %(default)s)")
+        p.add_argument("--no-cache", action="store_true", help="do not read or write the answer cache")
+        p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
+                       help="openai backend option: base_url, model, api_key_env, timeout, max_retries, ...")
+        p.add_argument("--no-feedback", action="store_true", help="leave the correction out (the ablation)")
+
+    p = sub.add_parser("relabel", help="relabel the steps before each stop with the critic's choice")
+    p.add_argument("interactions", help="interaction dataset (from olaf interact)")
+    p.add_argument("--out", required=True, help="output HDF5 file")
+    p.add_argument("--critic", default="embedded", choices=CRITICS)
+    p.add_argument("--proposal", default="onedim+original", choices=PROPOSALS)
+    p.add_argument("--scale", type=float, default=0.2, help="unit move size in action units (default 0.2)")
+    p.add_argument("--mode", default="basic", choices=MODES, help="basic: one query per stop; full: one per step")
+    p.add_argument("--protocol", default="cot+summary", choices=PROTOCOLS, help="LLM answer protocol (openai)")
+    p.add_argument("--k", type=_positive_int, help="steps before each stop (default: the dataset's K)")
+    p.add_argument("--temperature", type=float, default=0.5)
+    p.add_argument("--overwrite", action="store_true")
+    critic_args(p)
+    p.set_defaults(func=_cmd_relabel)
+
+    p = sub.add_parser("critic-eval", help="critics' choices at each stop scored against the oracle's")
+    p.add_argument("interactions", nargs="+", help="interaction datasets from the simulated user")
+    p.add_argument("--critic", action="append", choices=CRITICS, help="critic to score (repeat; default embedded)")
+    p.add_argument("--json", help="write the full report here")
+    critic_args(p)
+    p.set_defaults(func=_cmd_critic_eval)
 
     p = sub.add_parser("tasks", help="list the tasks")
     p.set_defaults(func=_cmd_tasks)

@@ -98,6 +98,9 @@ class TaskEnv(ABC):
     description: ClassVar[str]
     pretrain: ClassVar[PretrainDefaults] = PretrainDefaults()
     object_noun: ClassVar[str]
+    # Other names a person may use for the objects in textual_state ("X Position" is called "x"):
+    # the critic grounds "move closer to the bin" with them.
+    landmark_aliases: ClassVar[dict[str, str]] = {}
     # stage -> (what the gripper should head for, the purpose in words), for corrections
     stage_goals: ClassVar[dict[str, tuple[str, str]]]
 

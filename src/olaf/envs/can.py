@@ -21,6 +21,7 @@ class PickPlaceCan(TaskEnv):
         "in the marked quadrant of the bin on its left."
     )
     object_noun = "can"
+    landmark_aliases = {"other bin": "target", "bin": "target", "target bin": "target", "second bin": "target"}
     pretrain = PretrainDefaults(
         demos=20, noise=0.3, jitter=0.01,
         failures="37% success (30 rollouts, seed 0). Most failures never grasp the can: the gripper "

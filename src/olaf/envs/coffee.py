@@ -54,6 +54,8 @@ class Coffee(TaskEnv):
     )
 
     object_noun = "pod"
+    landmark_aliases = {"holder": "pod holder", "lid": "lid tip", "machine": "pod holder",
+                        "coffee machine": "pod holder", "capsule": "pod"}
     pretrain = PretrainDefaults(
         demos=20, noise=0.1, jitter=0.0,
         failures="60% success (30 rollouts, seed 0). Most failures bring the pod to the machine but "

@@ -22,6 +22,7 @@ class NutAssemblySquare(TaskEnv):
         "The nut has a handle to be grasped."
     )
     object_noun = "nut"
+    landmark_aliases = {"nut's handle": "handle", "rod": "peg", "square nut": "nut", "post": "peg"}
     pretrain = PretrainDefaults(
         demos=80, noise=0.2, jitter=0.005,
         failures="33% success (30 rollouts, seed 0). Failures: never gets a grip on the handle "

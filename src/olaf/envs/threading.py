@@ -38,6 +38,8 @@ class Threading(TaskEnv):
     )
 
     object_noun = "needle"
+    landmark_aliases = {"needle": "handle", "needle's handle": "handle", "tip": "needle tip", "tripod": "ring",
+                        "hole": "ring"}
     pretrain = PretrainDefaults(
         demos=15, noise=0.2, jitter=0.005,
         failures="37% success (30 rollouts, seed 0). Most failures hold the needle near the ring but "

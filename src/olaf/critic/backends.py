@@ -1,0 +1,136 @@
+"""Chat backends for the LLM critic. ``openai``: any OpenAI-compatible endpoint (OpenAI, Azure,
+vLLM, Ollama, llama.cpp's server), spoken to over plain HTTP (no SDK needed).
+
+Configuration comes from arguments or the environment: ``OLAF_LLM_BASE_URL`` (or
+``OPENAI_BASE_URL``, default https://api.openai.com/v1), ``OLAF_LLM_MODEL`` (default gpt-4o-mini)
+and the key from the variable named by ``api_key_env`` (default ``OPENAI_API_KEY``; none needed
+for a local server). The key is sent in the Authorization header and never logged, cached or
+written anywhere. Transport failures (timeouts, connection errors, 429 and 5xx, a body that is not a chat
+completion) are retried with
+exponential backoff (honouring Retry-After); other HTTP errors fail at once with the server's
+message.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import time
+import urllib.error
+import urllib.request
+from dataclasses import dataclass, field
+from typing import Any
+
+from olaf.errors import OlafError
+
+RETRY_STATUS = {408, 409, 429, 500, 502, 503, 504}
+
+
+class TransportError(OlafError):
+    """The endpoint could not be reached, kept failing after the retries, or refused the request:
+    this query fails (recorded as a failed relabel), the run goes on."""
+
+
+class BackendConfigError(OlafError):
+    """The endpoint says the configuration is wrong (bad key, unknown model, wrong URL): every
+    query would fail, so the run stops with this message."""
+
+
+FATAL_STATUS = {401: "the API key was refused (set it in the environment variable named by api_key_env)",
+                403: "access denied for this key", 404: "no such endpoint or model"}
+
+
+@dataclass
+class Completion:
+    text: str
+    prompt_tokens: int = 0
+    completion_tokens: int = 0
+    retries: int = 0
+
+
+@dataclass
+class OpenAIBackend:
+    base_url: str = ""
+    model: str = ""
+    api_key_env: str = "OPENAI_API_KEY"
+    timeout: float = 60.0
+    max_retries: int = 4
+    backoff: float = 1.0  # seconds, doubled per retry (with jitter)
+    max_tokens: int = 1024
+    extra_body: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.base_url = (self.base_url or os.environ.get("OLAF_LLM_BASE_URL") or os.environ.get("OPENAI_BASE_URL")
+                         or "https://api.openai.com/v1").rstrip("/")
+        self.model = self.model or os.environ.get("OLAF_LLM_MODEL") or "gpt-4o-mini"
+        if not self.base_url.startswith(("http://", "https://")):
+            raise OlafError(f"LLM base URL must start with http:// or https://, got {self.base_url!r}")
+
+    @property
+    def model_id(self) -> str:
+        return f"openai:{self.base_url}:{self.model}"
+
+    def _headers(self) -> dict[str, str]:
+        headers = {"Content-Type": "application/json"}
+        key = os.environ.get(self.api_key_env, "")
+        if key:
+            headers["Authorization"] = f"Bearer {key}"
+        return headers
+
+    def complete(self, messages: list[dict[str, str]], temperature: float,
+                 response_format: dict[str, Any] | None = None) -> Completion:
+        body: dict[str, Any] = {"model": self.model, "messages": messages, "temperature": temperature,
+                                "max_tokens": self.max_tokens, **self.extra_body}
+        if response_format is not None:
+            body["response_format"] = response_format
+        data = json.dumps(body).encode()
+        url = f"{self.base_url}/chat/completions"
+        last = ""
+        for attempt in range(self.max_retries + 1):
+            if attempt:
+                time.sleep(self._delay(attempt, last))
+            request = urllib.request.Request(url, data=data, headers=self._headers(), method="POST")
+            try:
+                with urllib.request.urlopen(request, timeout=self.timeout) as response:
+                    payload = response.read()
+            except urllib.error.HTTPError as exc:
+                detail = exc.read()[:300].decode(errors="replace")
+                if exc.code in FATAL_STATUS:
+                    raise BackendConfigError(f"{url}: HTTP {exc.code}: {FATAL_STATUS[exc.code]}: {detail}") from None
+                if exc.code in RETRY_STATUS:
+                    last = f"HTTP {exc.code}"
+                    self._retry_after = exc.headers.get("Retry-After") if exc.headers else None
+                    continue
+                raise TransportError(f"{url}: HTTP {exc.code}: {detail}") from None
+            except (urllib.error.URLError, TimeoutError, ConnectionError) as exc:
+                last = f"{type(exc).__name__}: {getattr(exc, 'reason', exc)}"
+                self._retry_after = None
+                continue
+            completion = self._parse(payload, attempt)
+            if completion is not None:
+                return completion
+            last = f"a reply that is not a chat completion: {payload[:120]!r}"
+            self._retry_after = None
+        raise TransportError(f"{url}: gave up after {self.max_retries + 1} attempts ({last})")
+
+    _retry_after: str | None = None
+
+    def _delay(self, attempt: int, last: str) -> float:
+        if self._retry_after:
+            try:
+                return min(float(self._retry_after), 60.0)
+            except ValueError:
+                pass
+        return self.backoff * 2 ** (attempt - 1) * (0.5 + random.random() / 2)
+
+    @staticmethod
+    def _parse(payload: bytes, retries: int) -> Completion | None:
+        try:
+            reply = json.loads(payload)
+            text = reply["choices"][0]["message"]["content"]
+            usage = reply.get("usage") or {}
+        except (json.JSONDecodeError, KeyError, IndexError, TypeError, AttributeError):
+            return None
+        return Completion(text=text if isinstance(text, str) else "", prompt_tokens=int(usage.get("prompt_tokens", 0)),
+                          completion_tokens=int(usage.get("completion_tokens", 0)), retries=retries)

@@ -1,0 +1,138 @@
+"""Critic accuracy: each critic's choice at every stop, scored against the oracle's.
+
+The oracle is the simulated user's privileged intent resolved in the same scene, so a critic is
+right when it picks the same one-dimensional move and the same gripper value. Scores are split by
+feedback kind (long / short / none) and by the simulated user's mistake type, with seconds and
+model calls per correction.
+"""
+
+from __future__ import annotations
+
+import collections
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from olaf.critic import make_critic
+from olaf.critic.base import Query
+from olaf.critic.grounded import oracle_decision
+from olaf.critic.proposals import Proposal
+from olaf.critic.scene import query_at
+from olaf.data.hdf5 import episode_names, open_dataset, read_episode
+from olaf.errors import OlafError
+
+
+@dataclass
+class Score:
+    stops: int = 0
+    correct: int = 0
+    move: int = 0
+    grip: int = 0
+    failures: int = 0
+
+    def add(self, ok: bool, move: bool, grip: bool) -> None:
+        self.stops += 1
+        self.correct += int(ok and move and grip)
+        self.move += int(ok and move)
+        self.grip += int(ok and grip)
+        self.failures += int(not ok)
+
+
+@dataclass
+class CriticReport:
+    critic: str
+    by_kind: dict[str, Score] = field(default_factory=lambda: collections.defaultdict(Score))
+    by_mistake: dict[tuple[str, str], Score] = field(default_factory=lambda: collections.defaultdict(Score))
+    seconds: float = 0.0
+    load_seconds: float = 0.0
+    calls: int = 0
+    cache_hits: int = 0
+    examples: list[dict[str, Any]] = field(default_factory=list)  # wrong choices, for reading
+
+    def to_dict(self) -> dict[str, Any]:
+        def score(s: Score) -> dict[str, Any]:
+            n = max(s.stops, 1)
+            return {"stops": s.stops, "accuracy": s.correct / n, "move_accuracy": s.move / n,
+                    "grip_accuracy": s.grip / n, "failures": s.failures}
+        stops = sum(s.stops for s in self.by_kind.values())
+        return {"critic": self.critic, "by_kind": {k: score(s) for k, s in self.by_kind.items()},
+                "by_mistake": {f"{k}/{m}": score(s) for (k, m), s in self.by_mistake.items()},
+                "seconds_per_correction": self.seconds / max(stops, 1), "load_seconds": self.load_seconds,
+                "calls_per_correction": self.calls / max(stops, 1), "cache_hits": self.cache_hits,
+                "examples": self.examples[:20]}
+
+
+def load_queries(paths: list[str | Path]) -> list[tuple[Query, str]]:
+    """(query at the stop, mistake) for every stop of the interaction datasets."""
+    from olaf.relabel import env_for, region, stops_of
+
+    out = []
+    for path in paths:
+        with open_dataset(path) as f:
+            env = env_for(f)
+            try:
+                for name in episode_names(f):
+                    episode = read_episode(f["data"][name])
+                    for stop in stops_of(episode, name):
+                        if not stop["intent"]:
+                            raise OlafError(f"{path}:{name}: a stop without the simulated user's intent; critic-eval "
+                                            "needs simulated-user data")
+                        steps = region(episode, stop["step"], 15)
+                        last = steps[-1] if steps else max(stop["step"] - 1, 0)
+                        query = query_at(env, stop["state"], stop["text"], episode.actions[last], stop["kind"],
+                                         stop["intent"])
+                        out.append((query, stop["mistake"]))
+            finally:
+                env.close()
+    return out
+
+
+def evaluate_critic(name: str, queries: list[tuple[Query, str]], proposal: Proposal | None = None,
+                    cache_dir: str | Path | None = None, options: dict | None = None, progress: bool = True,
+                    no_feedback: bool = False) -> CriticReport:
+    proposal = proposal or Proposal()
+    critic = make_critic(name, proposal, cache_dir=cache_dir, options=options)
+    report = CriticReport(critic=name + (" (no feedback)" if no_feedback else ""))
+    if name == "embedded" and queries:  # the model's load is a one-off, reported apart
+        from olaf.critic.embedded import LanguageModel
+
+        start = time.perf_counter()
+        LanguageModel.get()
+        report.load_seconds = time.perf_counter() - start
+    start = time.perf_counter()
+    for query, mistake in tqdm(queries, desc=f"critic-eval {name}", unit="stop", disable=not progress):
+        truth = oracle_decision(query)
+        if no_feedback:
+            query = Query(**{**query.__dict__, "correction": ""})
+        decision = critic.decide(query)
+        move, grip = decision.index == truth.index, decision.grip == truth.grip
+        report.by_kind[query.kind].add(decision.ok, move, grip)
+        report.by_mistake[(query.kind, mistake)].add(decision.ok, move, grip)
+        if not (decision.ok and move and grip):
+            report.examples.append({"correction": query.correction, "kind": query.kind, "mistake": mistake,
+                                    "chosen": [decision.index, decision.grip_name()],
+                                    "oracle": [truth.index, truth.grip_name()], "error": decision.error,
+                                    "intent": decision.audit.get("intent")})
+    report.seconds = time.perf_counter() - start
+    report.calls, report.cache_hits = critic.ledger.calls, critic.ledger.cache_hits
+    return report
+
+
+def markdown(reports: list[CriticReport]) -> str:
+    lines = ["| critic | feedback | stops | accuracy | move | gripper | failures | s / correction "
+             "| calls / correction |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for report in reports:
+        data = report.to_dict()
+        for kind, s in sorted(data["by_kind"].items()):
+            lines.append(f"| {report.critic} | {kind} | {s['stops']} | {s['accuracy']:.0%} | {s['move_accuracy']:.0%} "
+                         f"| {s['grip_accuracy']:.0%} | {s['failures']} | {data['seconds_per_correction']:.3f} "
+                         f"| {data['calls_per_correction']:.2f} |")
+    lines += ["", "| critic | feedback / mistake | stops | accuracy |", "|---|---|---|---|"]
+    for report in reports:
+        for key, s in sorted(report.to_dict()["by_mistake"].items()):
+            lines.append(f"| {report.critic} | {key} | {s['stops']} | {s['accuracy']:.0%} |")
+    return "\n".join(lines)

@@ -1,0 +1,147 @@
+"""What a correction asks for, in a small structured form, and how the scene turns it into a move.
+
+A grounded critic does not ask a language model for spatial reasoning: it maps the correction to
+an :class:`Intent` (gripper open / close / keep; a motion: a direction in the robot's frame, a turn,
+toward a named object, or none), and :func:`resolve_motion` turns that into one of the
+one-dimensional moves using the positions in the textualized state ("closer to the can" becomes
+the axis along which the can is farthest, seen from the gripper).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+# The robot's frame: x forward (away from its base), y to its left, z up; yaw counterclockwise
+# seen from above.
+DIRECTIONS: dict[str, tuple[str, int]] = {
+    "forward": ("x", 1),
+    "backward": ("x", -1),
+    "left": ("y", 1),
+    "right": ("y", -1),
+    "up": ("z", 1),
+    "down": ("z", -1),
+    "rotate_ccw": ("yaw", 1),
+    "rotate_cw": ("yaw", -1),
+}
+MOTIONS = (*DIRECTIONS, "rotate", "toward", "none")  # rotate: a turn whose sense the scene decides
+GRIPPERS = ("open", "close", "keep")
+# The one-dimensional unit moves, in the paper's order (Action 0..7).
+ONEDIM_MOVES: tuple[tuple[str, int], ...] = (("x", 1), ("y", 1), ("z", 1), ("yaw", 1),
+                                            ("x", -1), ("y", -1), ("z", -1), ("yaw", -1))
+AXIS_INDEX = {"x": 0, "y": 1, "z": 2, "roll": 3, "pitch": 4, "yaw": 5}
+
+
+@dataclass(frozen=True)
+class Intent:
+    """``gripper`` one of GRIPPERS; ``motion`` one of MOTIONS; ``target`` the object a "toward"
+    motion (or a turn) is about, as named in the scene, or None for the current stage's object."""
+
+    gripper: str = "keep"
+    motion: str = "none"
+    target: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.gripper not in GRIPPERS:
+            raise ValueError(f"gripper must be one of {GRIPPERS}, got {self.gripper!r}")
+        if self.motion not in MOTIONS:
+            raise ValueError(f"motion must be one of {MOTIONS}, got {self.motion!r}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class Scene:
+    """What a critic knows about the state, from the textualized state (centimetres, degrees):
+    the gripper's position and yaw, the named positions (and yaws) in the scene, the task stage,
+    the object that stage is about and what it is for, and whether the robot holds the object."""
+
+    robot_pos: np.ndarray
+    robot_yaw: float
+    landmarks: dict[str, np.ndarray] = field(default_factory=dict)
+    yaws: dict[str, float] = field(default_factory=dict)
+    aliases: dict[str, str] = field(default_factory=dict)
+    stage: str = ""
+    stage_target: str | None = None
+    stage_purpose: str = ""
+    holding: bool = False
+
+    def landmark(self, name: str | None) -> str | None:
+        """The scene's name for an object mentioned as ``name`` (aliases and plural-insensitive)."""
+        if not name:
+            return None
+        name = name.lower().strip()
+        for candidate in (name, name.rstrip("s"), self.aliases.get(name), self.aliases.get(name.rstrip("s"))):
+            if candidate and candidate in self.landmarks:
+                return candidate
+        return None
+
+    def nouns(self) -> list[str]:
+        """Every name an object can be called by, longest first (for matching in text)."""
+        return sorted({*self.landmarks, *(a for a, t in self.aliases.items() if t in self.landmarks)},
+                      key=lambda n: (-len(n), n))
+
+
+def wrap_degrees(angle: float, period: float = 360.0) -> float:
+    return (angle + period / 2) % period - period / 2
+
+
+SIDEWAYS_CM = 2.0  # farther than this to the side of an object: move sideways first
+
+
+def toward(scene: Scene, name: str | None) -> tuple[str, int] | None:
+    """The one-dimensional move that best brings the gripper toward the named object.
+
+    A manipulation prior, not a plan: approach from above. In a stage whose purpose is to lift
+    what the robot holds, go up; otherwise, while the object is more than
+    ``SIDEWAYS_CM`` to the side, move sideways (along the larger offset); once over it, move
+    straight down or up to it."""
+    key = scene.landmark(name) or scene.landmark(scene.stage_target)
+    if key is None:
+        return None
+    delta = scene.landmarks[key] - scene.robot_pos
+    horizontal = float(np.linalg.norm(delta[:2]))
+    if scene.holding and scene.stage_purpose.lower().startswith("lift"):
+        return ("z", 1)
+    if horizontal > SIDEWAYS_CM:
+        i = int(np.argmax(np.abs(delta[:2])))
+        return ("xy"[i], 1 if delta[i] >= 0 else -1)
+    if abs(delta[2]) > 1.0:
+        return ("z", 1 if delta[2] >= 0 else -1)
+    i = int(np.argmax(np.abs(delta)))
+    return ("xyz"[i], 1 if delta[i] >= 0 else -1)
+
+
+def turn(scene: Scene, name: str | None) -> tuple[str, int]:
+    """The sense of yaw that aligns the gripper with the object (a parallel gripper is symmetric
+    under half a turn), counterclockwise when the scene gives no angle."""
+    key = scene.landmark(name) or scene.landmark(scene.stage_target)
+    if key is None or key not in scene.yaws:
+        return ("yaw", 1)
+    diff = wrap_degrees(scene.yaws[key] - scene.robot_yaw, 180.0)
+    return ("yaw", 1 if diff >= 0 else -1)
+
+
+def resolve_motion(intent: Intent, scene: Scene) -> tuple[str, int] | None:
+    """The (axis, sign) move the intent asks for in this scene. A correction that names no motion
+    ("don't grab yet") means: carry on with the stage, i.e. toward the stage's object."""
+    if intent.motion in DIRECTIONS:
+        return DIRECTIONS[intent.motion]
+    if intent.motion == "rotate":
+        return turn(scene, intent.target)
+    return toward(scene, intent.target)
+
+
+def move_index(move: tuple[str, int] | None) -> int | None:
+    return None if move is None else ONEDIM_MOVES.index(move)
+
+
+def intent_from_simulated(record: dict) -> Intent:
+    """The privileged intent a simulated user stored with a stop, as an :class:`Intent`."""
+    motion = record.get("motion")
+    name = "none"
+    if motion:
+        name = next(k for k, v in DIRECTIONS.items() if v == (motion["axis"], int(motion["sign"])))
+    return Intent(gripper=record.get("gripper") or "keep", motion=name, target=record.get("target"))

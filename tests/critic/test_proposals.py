@@ -1,0 +1,44 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from olaf.critic.intent import ONEDIM_MOVES
+from olaf.critic.proposals import Proposal, gripper_value, to_ints
+from olaf.errors import OlafError
+
+
+def test_onedim_candidates_follow_the_paper() -> None:
+    proposal = Proposal()
+    ints = [to_ints(c) for c in proposal.candidates(-1.0)]
+    assert ints[0] == [20, 0, 0, 0, 0, 0, -100] and ints[3] == [0, 0, 0, 0, 0, 20, -100]
+    assert ints[5] == [0, -20, 0, 0, 0, 0, -100] and ints[7] == [0, 0, 0, 0, 0, -20, -100]
+    assert len(ints) == len(ONEDIM_MOVES) == 8
+    text = proposal.choices_text(None, np.zeros(7))
+    assert "Action 6: [   0    0  -20    0    0    0 grip]" in text
+
+
+def test_onedim_plus_original_adds_and_clips() -> None:
+    original = np.array([0.9, -0.3, 0.1, 0.0, 0.0, 0.05, -1.0])
+    action = Proposal("onedim+original").apply(original, index=0, grip=1.0)
+    assert np.allclose(action, [1.0, -0.3, 0.1, 0.0, 0.0, 0.05, 1.0])  # 0.9 + 0.2 clipped to 1
+    action = Proposal("onedim+original").apply(original, index=5, grip=-1.0)
+    assert np.allclose(action, [0.9, -0.5, 0.1, 0, 0, 0.05, -1.0])
+
+
+def test_onedim_replaces_the_action() -> None:
+    action = Proposal("onedim", scale=0.3).apply(np.full(7, 0.5), index=6, grip=-1.0)
+    assert np.allclose(action, [0, 0, -0.3, 0, 0, 0, -1.0])
+
+
+def test_gripper_keep_follows_the_policy() -> None:
+    assert gripper_value("keep", np.array([0, 0, 0, 0, 0, 0, 0.4])) == 1.0
+    assert gripper_value("keep", np.array([0, 0, 0, 0, 0, 0, -0.2])) == -1.0
+    assert gripper_value("open", np.ones(7)) == -1.0 and gripper_value("close", -np.ones(7)) == 1.0
+
+
+def test_bad_proposals_are_named() -> None:
+    with pytest.raises(OlafError, match="unknown proposal method 'best'"):
+        Proposal("best")
+    with pytest.raises(OlafError, match="scale must be in"):
+        Proposal(scale=0.0)

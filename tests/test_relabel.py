@@ -1,0 +1,116 @@
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from olaf.critic.backends import OpenAIBackend
+from olaf.critic.llm import LLMCritic
+from olaf.critic.proposals import Proposal
+from olaf.data.hdf5 import iter_episodes
+from olaf.data.validate import check_dataset
+from olaf.relabel import RelabelConfig, audit_path, relabel
+
+sys.path.insert(0, str(Path(__file__).parent / "critic"))
+from fake_openai import FakeOpenAI  # noqa: E402
+
+
+def _stops(path: Path) -> int:
+    return sum(len(e.tables["corrections"]["step"]) for _, e in iter_episodes(path))
+
+
+def test_relabel_changes_exactly_the_k_steps_before_each_stop(can_interactions: Path, tmp_path: Path) -> None:
+    assert _stops(can_interactions) >= 1, "the tiny policy should make the simulated user stop it"
+    out = tmp_path / "relabeled.hdf5"
+    summary = relabel(can_interactions, out, RelabelConfig(critic="keyword", cache_dir=None), progress=False)
+    check_dataset(out)
+    assert summary.stops == _stops(can_interactions) and summary.failed_stops == 0
+    before = dict(iter_episodes(can_interactions))
+    relabeled_steps = 0
+    for name, episode in iter_episodes(out):
+        original = before[name]
+        assert np.array_equal(episode.extras["relabel_original_actions"], original.actions)
+        region = np.zeros(len(episode), dtype=bool)
+        for stop in original.tables["corrections"]["step"]:
+            region[max(0, stop - 15):stop] = True
+        status = episode.extras["relabel_status"]
+        assert np.array_equal(status == 1, region)
+        assert np.array_equal(episode.actions[~region], original.actions[~region])
+        chosen = episode.extras["relabel_candidate"][region]
+        assert np.all((chosen >= 0) & (chosen < 8))
+        assert np.all(episode.extras["relabel_candidate"][~region] == -1)
+        for i in np.flatnonzero(region):  # policy action + the chosen unit move, clipped
+            move = Proposal().move(int(episode.extras["relabel_candidate"][i]), float(episode.actions[i, 6]))
+            expected = np.clip(original.actions[i, :6] + move[:6], -1, 1)
+            assert np.allclose(episode.actions[i, :6], expected)
+        assert np.array_equal(episode.extras["intv_labels"], original.extras["intv_labels"])
+        assert list(episode.tables["relabels"]["status"]) == ["ok"] * len(original.tables["corrections"]["step"])
+        relabeled_steps += int(region.sum())
+    assert summary.relabeled_steps == relabeled_steps
+    log = [json.loads(line) for line in audit_path(out).read_text().splitlines()]
+    assert len(log) == summary.stops and log[0]["correction"] and log[0]["audit"]["intent"]
+
+
+def test_full_mode_asks_once_per_step_and_no_feedback_drops_the_text(can_interactions: Path, tmp_path: Path) -> None:
+    out = tmp_path / "full.hdf5"
+    summary = relabel(can_interactions, out, RelabelConfig(critic="keyword", mode="full", feedback=False,
+                                                           cache_dir=None), progress=False)
+    assert summary.ledger.queries == summary.relabeled_steps > summary.stops
+    log = [json.loads(line) for line in audit_path(out).read_text().splitlines()]
+    assert len(log) == summary.relabeled_steps and all(r["correction"] == "" for r in log)
+    assert len({r["state"] for r in log}) > summary.stops  # each step's own state
+
+
+def test_failed_relabels_keep_their_actions_and_are_counted(can_interactions: Path, tmp_path: Path) -> None:
+    out = tmp_path / "failed.hdf5"
+    with FakeOpenAI(default="I cannot decide.") as server:
+        critic = LLMCritic(OpenAIBackend(base_url=server.url, model="m", backoff=0.01), Proposal())
+        summary = relabel(can_interactions, out, RelabelConfig(critic="openai", cache_dir=None), progress=False,
+                          critic=critic)
+    assert summary.failed_stops == summary.stops and summary.relabeled_steps == 0
+    assert summary.ledger.failures == summary.stops
+    before = dict(iter_episodes(can_interactions))
+    for name, episode in iter_episodes(out):
+        assert np.array_equal(episode.actions, before[name].actions)
+        assert set(np.unique(episode.extras["relabel_status"])) <= {0, -1}
+        assert all(s == "failed" for s in episode.tables["relabels"]["status"])
+        assert all("InvalidAnswer" in e for e in episode.tables["relabels"]["error"])
+
+
+def test_the_cache_makes_a_rerun_cost_no_calls(can_interactions: Path, tmp_path: Path) -> None:
+    config = RelabelConfig(critic="keyword", cache_dir=str(tmp_path / "cache"))
+    first = relabel(can_interactions, tmp_path / "a.hdf5", config, progress=False)
+    second = relabel(can_interactions, tmp_path / "b.hdf5", config, progress=False)
+    assert first.ledger.calls >= 1 and first.ledger.calls + first.ledger.cache_hits == first.stops
+    assert second.ledger.calls == 0 and second.ledger.cache_hits == first.stops
+
+
+def test_relabel_cli_errors_are_one_line(can_demos: Path, can_interactions: Path, tmp_path: Path) -> None:
+    def olaf(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "olaf.cli", *args], capture_output=True, text=True, timeout=120)
+
+    result = olaf("relabel", str(can_demos), "--out", str(tmp_path / "x.hdf5"), "--critic", "keyword")
+    assert result.returncode == 2 and "not an interaction dataset" in result.stderr
+    result = olaf("relabel", str(tmp_path / "missing.hdf5"), "--out", str(tmp_path / "x.hdf5"))
+    assert result.returncode == 2 and "no such file" in result.stderr
+    result = olaf("relabel", str(can_interactions), "--out", str(tmp_path / "x.hdf5"), "--critic", "keyword",
+                  "--proposal", "llm-gives")
+    assert result.returncode == 2 and "needs an LLM that writes actions" in result.stderr
+    result = olaf("relabel", str(can_interactions), "--out", str(tmp_path / "x.hdf5"), "--critic", "openai",
+                  "--option", "api_key=sk-1")
+    assert result.returncode == 2 and "through the environment" in result.stderr
+    assert "Traceback" not in result.stderr
+    result = olaf("relabel", str(can_interactions), "--out", str(tmp_path / "ok.hdf5"), "--critic", "keyword",
+                  "--no-cache")
+    assert result.returncode == 0 and "steps relabeled" in result.stdout
+
+
+@pytest.mark.parametrize("critic", ["oracle"])
+def test_oracle_relabel(can_interactions: Path, tmp_path: Path, critic: str) -> None:
+    summary = relabel(can_interactions, tmp_path / "o.hdf5", RelabelConfig(critic=critic, cache_dir=None),
+                      progress=False)
+    assert summary.failed_stops == 0 and summary.relabeled_steps > 0
