@@ -3,17 +3,20 @@
 Today: scripted-expert demonstrations (robomimic-layout HDF5, validated), a pretrained BC policy
 with the task's calibrated defaults, its success rate over seeded rollouts, and interaction
 episodes in which the simulated user stops the policy and corrects it (long feedback), stored
-with their labels. The LLM relabeling and retraining stages come next.
+with their labels, and the relabeling of the 15 steps before each stop by the embedded (offline)
+critic. Retraining and the BC vs OLAF table come next.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from olaf.critic.intent import ONEDIM_MOVES
 from olaf.data.hdf5 import iter_episodes
 from olaf.data.validate import check_dataset
 from olaf.envs import make_env
@@ -34,13 +37,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     settings = pretrain_defaults(args.task)
     print(f"olaf demo on {args.task}: {settings.demos} expert demos (noise {settings.noise}, jitter "
           f"{settings.jitter}), {settings.policy} ({settings.preset}) for {settings.epochs} epochs\n")
-    print("1/3 demonstrations and pretraining")
+    print("1/4 demonstrations and pretraining")
     metrics = pretrain(args.task, out, seed=0, eval_n=args.eval_n, workers=2, overwrite=True)
     report = check_dataset(out / "demos.hdf5")
     print(f"    validated: {report.summary()}")
-    print(f"2/3 pretrained policy: success {metrics['last_success_rate']:.0%} over {args.eval_n} rollouts "
+    print(f"2/4 pretrained policy: success {metrics['last_success_rate']:.0%} over {args.eval_n} rollouts "
           f"(calibrated target 30-75%)")
-    print(f"3/3 {args.interactions} interaction episodes with the simulated user (long feedback, verbal only)")
+    print(f"3/4 {args.interactions} interaction episodes with the simulated user (long feedback, verbal only)")
     config = InteractConfig(task=args.task, policy=str(out / "policy"), feedback="long", n=args.interactions)
     summary = interact(config, out / "interactions.hdf5", overwrite=True)
     check_dataset(out / "interactions.hdf5")
@@ -60,8 +63,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         print()
         print(table["state_text"][0])
         env.close()
-    print(f"\nEverything is in {out}/ ({time.time() - start:.0f} s). Next stages (not yet in the demo): "
-          "LLM relabeling of the 15 steps before each stop, retraining, BC vs OLAF table.")
+    print("\n4/4 relabeling the 15 steps before each stop with the embedded critic (offline, no key)")
+    from olaf.relabel import RelabelConfig, audit_path, relabel
+
+    relabeled = relabel(out / "interactions.hdf5", out / "relabeled.hdf5",
+                        RelabelConfig(critic="embedded", cache_dir=str(out / "critic_cache")), overwrite=True)
+    check_dataset(out / "relabeled.hdf5")
+    print(f"    {relabeled.text()}\n")
+    print("| correction | intent read | chosen move | gripper |")
+    print("|---|---|---|---|")
+    for line in audit_path(out / "relabeled.hdf5").read_text().splitlines():
+        record = json.loads(line)
+        decision, intent = record["decision"], record["audit"].get("intent") or {}
+        move = ONEDIM_MOVES[decision["index"]] if decision["ok"] else None
+        what = f"{intent.get('motion')}" + (f" ({intent['target']})" if intent.get("target") else "")
+        grip = {None: "-", -1.0: "open", 1.0: "close"}.get(decision["grip"], "-")
+        chosen = f"{'+' if move[1] > 0 else '-'}{move[0]}" if move else f"failed: {decision['error']}"
+        print(f"| {record['correction']} | {intent.get('gripper')}, {what} | {chosen} | {grip} |")
+    print(f"\nEverything is in {out}/ ({time.time() - start:.0f} s). Next stage (not yet in the demo): "
+          "retraining on demos + relabeled data, BC vs OLAF table.")
     return 0
 
 

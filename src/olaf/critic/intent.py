@@ -88,30 +88,31 @@ def wrap_degrees(angle: float, period: float = 360.0) -> float:
     return (angle + period / 2) % period - period / 2
 
 
-SIDEWAYS_CM = 2.0  # farther than this to the side of an object: move sideways first
+SIDEWAYS_CM = 1.5  # farther than this to the side of an object: move sideways first
+HOVER_CM = 8.0  # "get above" an object: this far above it
 
 
 def toward(scene: Scene, name: str | None) -> tuple[str, int] | None:
     """The one-dimensional move that best brings the gripper toward the named object.
 
-    A manipulation prior, not a plan: approach from above. In a stage whose purpose is to lift
-    what the robot holds, go up; otherwise, while the object is more than
-    ``SIDEWAYS_CM`` to the side, move sideways (along the larger offset); once over it, move
-    straight down or up to it."""
+    A manipulation prior, read from the stage's purpose, not a plan: in a stage that is to lift
+    what the robot holds, go up; to "get above" an object, aim ``HOVER_CM`` over it. Otherwise,
+    while the object is more than ``SIDEWAYS_CM`` to the side, move sideways (along the larger
+    offset); once over it, straight down or up to it."""
     key = scene.landmark(name) or scene.landmark(scene.stage_target)
     if key is None:
         return None
-    delta = scene.landmarks[key] - scene.robot_pos
-    horizontal = float(np.linalg.norm(delta[:2]))
-    if scene.holding and scene.stage_purpose.lower().startswith("lift"):
+    purpose = scene.stage_purpose.lower()
+    if scene.holding and purpose.startswith("lift"):
         return ("z", 1)
-    if horizontal > SIDEWAYS_CM:
+    goal = scene.landmarks[key].astype(np.float64).copy()
+    if purpose.startswith("get above") and key == scene.landmark(scene.stage_target):
+        goal[2] += HOVER_CM
+    delta = goal - scene.robot_pos
+    if float(np.linalg.norm(delta[:2])) > SIDEWAYS_CM:
         i = int(np.argmax(np.abs(delta[:2])))
         return ("xy"[i], 1 if delta[i] >= 0 else -1)
-    if abs(delta[2]) > 1.0:
-        return ("z", 1 if delta[2] >= 0 else -1)
-    i = int(np.argmax(np.abs(delta)))
-    return ("xyz"[i], 1 if delta[i] >= 0 else -1)
+    return ("z", 1 if delta[2] >= 0 else -1)
 
 
 def turn(scene: Scene, name: str | None) -> tuple[str, int]:
