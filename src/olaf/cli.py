@@ -77,10 +77,11 @@ def _cmd_critic_eval(args: argparse.Namespace) -> int:
     from olaf.critic.evaluate import evaluate_critic, load_queries, markdown
     from olaf.critic.proposals import Proposal
 
-    queries = load_queries(args.interactions)
+    queries = load_queries(args.interactions, args.limit)
     reports = [evaluate_critic(name, queries, Proposal(), cache_dir=None if args.no_cache else args.cache,
                                options=_critic_options(args.option) if name == "openai" else None,
-                               no_feedback=args.no_feedback) for name in args.critic or ["embedded"]]
+                               no_feedback=args.no_feedback, protocol=args.protocol)
+               for name in args.critic or ["embedded"]]
     print(markdown(reports))
     if args.json:
         Path(args.json).write_text(json.dumps([r.to_dict() for r in reports], indent=1))
@@ -281,6 +282,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("interactions", nargs="+", help="interaction datasets from the simulated user")
     p.add_argument("--critic", action="append", choices=CRITICS, help="critic to score (repeat; default embedded)")
     p.add_argument("--json", help="write the full report here")
+    p.add_argument("--limit", type=_positive_int, help="score at most this many stops of each dataset")
+    p.add_argument("--protocol", default="cot+summary", choices=PROTOCOLS, help="LLM answer protocol (openai)")
     critic_args(p)
     p.set_defaults(func=_cmd_critic_eval)
 

@@ -65,18 +65,23 @@ class CriticReport:
                 "examples": self.examples[:20]}
 
 
-def load_queries(paths: list[str | Path]) -> list[tuple[Query, str]]:
-    """(query at the stop, mistake) for every stop of the interaction datasets."""
+def load_queries(paths: list[str | Path], limit: int | None = None) -> list[tuple[Query, str]]:
+    """(query at the stop, mistake) for every stop of the interaction datasets (at most ``limit``
+    from each)."""
     from olaf.relabel import env_for, region, stops_of
 
     out = []
     for path in paths:
+        taken = 0
         with open_dataset(path) as f:
             env = env_for(f)
             try:
                 for name in episode_names(f):
+                    if limit is not None and taken >= limit:
+                        break
                     episode = read_episode(f["data"][name])
                     for stop in stops_of(episode, name):
+                        taken += 1
                         if not stop["intent"]:
                             raise OlafError(f"{path}:{name}: a stop without the simulated user's intent; critic-eval "
                                             "needs simulated-user data")
@@ -92,9 +97,9 @@ def load_queries(paths: list[str | Path]) -> list[tuple[Query, str]]:
 
 def evaluate_critic(name: str, queries: list[tuple[Query, str]], proposal: Proposal | None = None,
                     cache_dir: str | Path | None = None, options: dict | None = None, progress: bool = True,
-                    no_feedback: bool = False) -> CriticReport:
+                    no_feedback: bool = False, protocol: str = "cot+summary") -> CriticReport:
     proposal = proposal or Proposal()
-    critic = make_critic(name, proposal, cache_dir=cache_dir, options=options)
+    critic = make_critic(name, proposal, protocol=protocol, cache_dir=cache_dir, options=options)
     report = CriticReport(critic=name + (" (no feedback)" if no_feedback else ""))
     if name == "embedded" and queries:  # the model's load is a one-off, reported apart
         from olaf.critic.embedded import LanguageModel
