@@ -156,9 +156,18 @@ def _cmd_interact(args: argparse.Namespace) -> int:
     config = InteractConfig(task=args.task, policy=args.policy, user=args.user, feedback=args.feedback, n=args.n,
                             intervene=args.intervene, k=args.k, seed=args.seed, max_stops=args.max_stops,
                             vague_rate=args.vague_rate, wrong_rate=args.wrong_rate)
-    summary = interact(config, args.out, overwrite=args.overwrite)
+    summary = interact(config, args.out, overwrite=args.overwrite, progress=args.user == "simulated")
     print(summary.text())
     return 130 if summary.interrupted else 0
+
+
+def _cmd_serve(args: argparse.Namespace) -> int:
+    from olaf.serve import ServeConfig, serve
+
+    serve(ServeConfig(task=args.task, policy=args.policy, out=args.out, demos=args.demos, host=args.host,
+                      port=args.port, token=args.token, k=args.k, max_stops=args.max_stops, hz=args.hz,
+                      overwrite=args.overwrite))
+    return 0
 
 
 def _cmd_tasks(args: argparse.Namespace) -> int:
@@ -286,6 +295,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--protocol", default="cot+summary", choices=PROTOCOLS, help="LLM answer protocol (openai)")
     critic_args(p)
     p.set_defaults(func=_cmd_critic_eval)
+
+    p = sub.add_parser("serve", help="teach the robot from a web page (camera view, stop, correct, teleoperate)")
+    p.add_argument("--task", required=True)
+    p.add_argument("--policy", required=True, help="checkpoint file or run folder")
+    p.add_argument("--out", default="interactions.hdf5", help="interaction dataset to write")
+    p.add_argument("--demos", help="demos for retraining from the page (default: beside the policy)")
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=8000)
+    p.add_argument("--token", help="required on every request when not bound to loopback (or OLAF_SERVE_TOKEN)")
+    p.add_argument("--k", type=_positive_int, default=15)
+    p.add_argument("--max-stops", type=_positive_int, default=3)
+    p.add_argument("--hz", type=float, default=20.0, help="robot speed in steps per second (default 20)")
+    p.add_argument("--overwrite", action="store_true")
+    p.set_defaults(func=_cmd_serve)
 
     p = sub.add_parser("tasks", help="list the tasks")
     p.set_defaults(func=_cmd_tasks)

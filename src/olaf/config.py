@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import threading
 from collections.abc import Iterator
 from dataclasses import fields
 from typing import Any, TypeVar
@@ -26,7 +27,11 @@ class Terminated(Exception):
 
 @contextlib.contextmanager
 def stop_on_sigterm() -> Iterator[None]:
-    """Within the block, SIGTERM raises :class:`Terminated` (so ``finally`` clauses run)."""
+    """Within the block, SIGTERM raises :class:`Terminated` (so ``finally`` clauses run). Outside
+    the main thread (signals go to the main thread only) it does nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
 
     def handler(signum: int, frame: Any) -> None:
         raise Terminated()

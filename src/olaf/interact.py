@@ -34,7 +34,8 @@ from olaf.registry import Registry
 from olaf.users.base import FEEDBACK_KINDS, Correction, User
 
 INTERACT_SEED_BASE = 200_000  # apart from demo (0..) and evaluation (100000..) seeds
-USERS = Registry("user", {"simulated": "olaf.users.simulated:SimulatedUser"})
+USERS = Registry("user", {"simulated": "olaf.users.simulated:SimulatedUser",
+                          "keyboard": "olaf.users.keyboard:KeyboardUser"})
 
 
 @dataclass
@@ -161,7 +162,7 @@ class InteractSummary:
         self.successes += int(episode.attrs["success"])
         table = episode.tables[CORRECTIONS_KEY]
         self.stops += len(table["step"])
-        self.mistakes.update(str(m) for m in table["mistake"])
+        self.mistakes.update(str(m) or "unlabeled" for m in table["mistake"])
         self.samples += [(str(m), str(t)) for m, t in zip(table["mistake"], table["text"])]
         modes = episode.action_modes
         self.intervention_steps += int(np.sum(modes == int(ActionMode.INTERVENTION)))

@@ -1,0 +1,316 @@
+"""``olaf serve``: teach the robot from a web page.
+
+The page shows the live camera view of the rollout and has Start / Stop (button and space bar),
+a box for the correction, keyboard teleoperation to intervene (WASD / arrows, R/F, Q/E, G) and
+Release. Every episode goes into the interaction dataset exactly as the simulated user's do
+(same labels, same K, written episode by episode). From the page the person can then relabel
+(embedded critic), retrain on demos + relabeled data, and evaluate: success before and after.
+
+Safety: binds 127.0.0.1 by default; on any other address a token is required (``--token`` or
+``OLAF_SERVE_TOKEN``) on every request. One connection drives the robot at a time: the first to
+press Start holds it (until it stays silent for ``DRIVER_TIMEOUT`` seconds); another gets 409.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hmac
+import ipaddress
+import json
+import os
+import secrets
+import struct
+import threading
+import time
+import zlib
+from dataclasses import dataclass
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
+from typing import Any
+from urllib.parse import parse_qs, urlparse
+
+import numpy as np
+
+from olaf.data.hdf5 import DatasetWriter, check_output_path
+from olaf.envs import make_env
+from olaf.envs.base import EnvConfig
+from olaf.errors import OlafError
+from olaf.evaluate import check_task
+from olaf.interact import INTERACT_SEED_BASE, run_interaction_episode
+from olaf.policies.checkpoint import load_policy
+from olaf.policies.runner import PolicyRunner
+from olaf.users.human import Controls, HumanUser, Quit
+
+PAGE = Path(__file__).with_name("web") / "index.html"
+DRIVER_TIMEOUT = 60.0
+MAX_BODY = 4096
+
+
+def png(image: np.ndarray, scale: int = 1) -> bytes:
+    """An RGB uint8 image as PNG bytes (zlib only)."""
+    if scale > 1:
+        image = image.repeat(scale, axis=0).repeat(scale, axis=1)
+    h, w, _ = image.shape
+    raw = b"".join(b"\x00" + image[y].tobytes() for y in range(h))
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
+
+
+def is_loopback(host: str) -> bool:
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return host == "localhost"
+
+
+@dataclass
+class ServeConfig:
+    task: str
+    policy: str
+    out: str
+    demos: str | None = None
+    host: str = "127.0.0.1"
+    port: int = 8000
+    token: str | None = None
+    k: int = 15
+    max_stops: int = 3
+    hz: float = 20.0
+    seed: int = 0
+    overwrite: bool = False
+    epochs: int = 20  # retraining from the page
+    eval_n: int = 10
+
+
+class Session:
+    """The robot, the person's controls, the dataset, and the optional learning pipeline."""
+
+    def __init__(self, config: ServeConfig) -> None:
+        self.config = config
+        self.out = check_output_path(config.out, config.overwrite)
+        policy, info = load_policy(config.policy)
+        check_task(info, config.task)
+        self.runner = PolicyRunner(policy)
+        self.controls = Controls(hz=config.hz)
+        self.user = HumanUser(self.controls, on_step=self._grab)
+        self.env = None
+        self.writer: DatasetWriter | None = None
+        self.error = ""
+        self.built = threading.Event()
+        self.episodes = 0
+        self.frame, self.frame_id = png(np.zeros((84, 84, 3), np.uint8), 4), 0
+        self.driver: str | None = None
+        self.driver_seen = 0.0
+        self.pipeline = ""
+        self._lock = threading.Lock()
+        self.thread = threading.Thread(target=self._loop, daemon=True)
+
+    def _grab(self, env) -> None:
+        image = env.obs.get("agentview_image")
+        if image is not None:
+            encoded = png(np.ascontiguousarray(image), 4)
+            with self._lock:
+                self.frame, self.frame_id = encoded, self.frame_id + 1
+
+    def _loop(self) -> None:
+        # The environment (and its GL context, for the camera) lives in this thread.
+        try:
+            self.env = make_env(EnvConfig(task=self.config.task, cameras=True))
+            self.writer = DatasetWriter(self.out, self.env.env_args(), overwrite=self.config.overwrite,
+                                        attrs={"olaf_interact": {"task": self.config.task, "user": "browser",
+                                                                 "policy": self.config.policy, "k": self.config.k}})
+        except Exception as exc:
+            self.error = f"could not start the robot: {exc}"
+            self.built.set()
+            return
+        self.built.set()
+        try:
+            while not self.controls.quit:
+                seed = INTERACT_SEED_BASE + self.config.seed * 10_000 + 5_000 + self.episodes
+                episode = run_interaction_episode(self.env, self.runner, self.user, seed, k=self.config.k,
+                                                  max_stops=self.config.max_stops)
+                episode.attrs["user"] = "browser"
+                self.writer.add(episode)
+                self.episodes += 1
+                with self.controls._lock:
+                    self.controls.status = "saved"
+        except Quit:
+            pass
+        except Exception as exc:  # shown on the page; finished episodes are already on disk
+            self.error = f"the robot loop stopped: {exc}"
+        finally:
+            self.writer.close()
+            self.env.close()
+
+    # ----- driving -----
+    def claim(self, driver: str | None) -> str:
+        """The caller's driver id; raises if another connection drives."""
+        with self._lock:
+            now = time.monotonic()
+            if self.driver and driver != self.driver and now - self.driver_seen < DRIVER_TIMEOUT:
+                raise PermissionError("another connection drives this robot")
+            if driver != self.driver or not self.driver:
+                self.driver = secrets.token_hex(16)
+            self.driver_seen = now
+            return self.driver
+
+    def state(self, driver: str | None) -> dict[str, Any]:
+        with self._lock:
+            other = bool(self.driver and driver != self.driver
+                         and time.monotonic() - self.driver_seen < DRIVER_TIMEOUT)
+            frame = self.frame_id
+        state = {**self.controls.snapshot(), "step": self.user.steps, "episodes": self.episodes, "frame": frame,
+                 "driven_by_other": other, "pipeline": self.pipeline}
+        if self.error:
+            state["status"] = f"error: {self.error}"
+        return state
+
+    def run_pipeline(self) -> None:
+        """Relabel (embedded critic), retrain on demos + relabeled data, evaluate before and after."""
+        from olaf.evaluate import evaluate
+        from olaf.relabel import RelabelConfig, relabel
+        from olaf.train import TrainConfig, train
+
+        if self.pipeline.startswith("running"):
+            raise OlafError("the pipeline is already running")
+        if self.episodes == 0:
+            raise OlafError("no episodes yet: teach the robot first")
+        demos = self.config.demos or str(Path(self.config.policy).parent / "demos.hdf5")
+        if not Path(demos).exists():
+            raise OlafError(f"demos not found at {demos} (start the server with --demos)")
+
+        def work() -> None:
+            try:
+                folder = self.out.with_name(self.out.stem + "_learned")
+                folder.mkdir(exist_ok=True)
+                self.pipeline = "running: relabeling with the embedded critic"
+                relabeled = relabel(self.out, folder / "relabeled.hdf5", RelabelConfig(critic="embedded"),
+                                    overwrite=True, progress=False)
+                self.pipeline = "running: retraining on demos + relabeled data"
+                policy, _ = load_policy(self.config.policy)  # retrain the same architecture, from scratch
+                train(TrainConfig(data=[demos, str(folder / "relabeled.hdf5")], policy=policy.name, preset="cpu",
+                                  policy_overrides=dataclasses.asdict(policy.config), epochs=self.config.epochs,
+                                  steps_per_epoch=200), folder / "policy", overwrite=True, progress=False)
+                self.pipeline = "running: evaluating before and after"
+                n = self.config.eval_n
+                before = evaluate(self.config.policy, self.config.task, n=n, progress=False)
+                after = evaluate(folder / "policy", self.config.task, n=n, progress=False, video_dir=folder / "videos")
+                self.pipeline = (f"done: {relabeled.relabeled_steps} steps relabeled; success before "
+                                 f"{before.successes}/{n}, after {after.successes}/{n} (policy and rollout videos "
+                                 f"in {folder})")
+            except Exception as exc:  # shown on the page, not lost in a thread
+                self.pipeline = f"failed: {exc}"
+
+        self.pipeline = "running"
+        threading.Thread(target=work, daemon=True).start()
+
+    def close(self) -> None:
+        self.controls.close()
+        self.thread.join(timeout=30)
+
+
+def make_handler(session: Session, token: str | None):
+    class Handler(BaseHTTPRequestHandler):
+        server_version = "olaf"
+
+        def log_message(self, *args: Any) -> None:
+            pass
+
+        def _send(self, code: int, body: bytes, kind: str = "application/json") -> None:
+            self.send_response(code)
+            self.send_header("Content-Type", kind)
+            self.send_header("Content-Length", str(len(body)))
+            self.send_header("Cache-Control", "no-store")
+            self.end_headers()
+            self.wfile.write(body)
+
+        def _json(self, code: int, data: dict) -> None:
+            self._send(code, json.dumps(data).encode())
+
+        def _authorized(self, query: dict) -> bool:
+            if token is None:
+                return True
+            given = self.headers.get("Authorization", "").removeprefix("Bearer ").strip()
+            given = given or query.get("token", [""])[0]
+            return hmac.compare_digest(given.encode(), token.encode())
+
+        def _route(self, method: str) -> None:
+            url = urlparse(self.path)
+            query = parse_qs(url.query)
+            if not self._authorized(query):
+                return self._json(401, {"error": "missing or wrong token"})
+            driver = self.headers.get("X-Olaf-Driver") or None
+            if method == "GET":
+                if url.path == "/":
+                    return self._send(200, PAGE.read_bytes(), "text/html; charset=utf-8")
+                if url.path == "/api/state":
+                    return self._json(200, session.state(driver))
+                if url.path == "/api/frame.png":
+                    return self._send(200, session.frame, "image/png")
+                return self._json(404, {"error": f"no such page {url.path}"})
+            length = int(self.headers.get("Content-Length") or 0)
+            if length > MAX_BODY:
+                return self._json(413, {"error": f"request body over {MAX_BODY} bytes"})
+            try:
+                body = json.loads(self.rfile.read(length) or b"{}")
+                if not isinstance(body, dict):
+                    raise ValueError
+            except ValueError:
+                return self._json(400, {"error": "the request body must be a JSON object"})
+            actions = {"/api/start": lambda: session.controls.start(),
+                       "/api/stop": lambda: session.controls.stop(),
+                       "/api/correct": lambda: session.controls.correct(body.get("text", ""),
+                                                                         bool(body.get("take_over"))),
+                       "/api/keys": lambda: session.controls.keys(list(body.get("pressed", [])),
+                                                                  body.get("gripper_closed")),
+                       "/api/release": lambda: session.controls.release(),
+                       "/api/pipeline": session.run_pipeline}
+            if url.path not in actions:
+                return self._json(404, {"error": f"no such action {url.path}"})
+            try:
+                driver = session.claim(driver)
+                actions[url.path]()
+            except PermissionError as exc:
+                return self._json(409, {"error": str(exc)})
+            except OlafError as exc:
+                return self._json(400, {"error": str(exc), "driver": driver})
+            return self._json(200, {"ok": True, "driver": driver, **session.state(driver)})
+
+        def do_GET(self) -> None:  # noqa: N802
+            self._route("GET")
+
+        def do_POST(self) -> None:  # noqa: N802
+            self._route("POST")
+
+    return Handler
+
+
+def serve(config: ServeConfig, ready: threading.Event | None = None) -> None:
+    token = config.token or os.environ.get("OLAF_SERVE_TOKEN") or None
+    if not is_loopback(config.host) and not token:
+        raise OlafError(f"serving on {config.host} (not loopback) needs a token: --token or OLAF_SERVE_TOKEN")
+    session = Session(config)
+    session.thread.start()
+    session.built.wait()
+    if session.error:
+        raise OlafError(session.error)
+    httpd = ThreadingHTTPServer((config.host, config.port), make_handler(session, token))
+    url = f"http://{config.host}:{httpd.server_address[1]}/"
+    print(f"olaf serve: {url}{'?token=...' if token else ''}  (Ctrl-C to stop; episodes go to {session.out})",
+          flush=True)
+    if ready is not None:
+        ready.server = httpd  # type: ignore[attr-defined]
+        ready.set()
+    try:
+        httpd.serve_forever()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        httpd.server_close()
+        session.close()
+        print(f"saved {session.episodes} episodes to {session.out}")
+
+

@@ -1,0 +1,184 @@
+"""A person as the user: they watch, stop the robot, type what it should have done, and may take
+over with the keyboard and hand control back.
+
+:class:`Controls` is the thread-safe mailbox between a front end (the terminal, the browser) and
+the interaction loop: the front end posts what the person does, :class:`HumanUser` (the
+:class:`~olaf.users.base.User` the loop talks to) waits for it. The robot runs at the control
+rate (20 Hz) so a person can follow it; while the person types, the robot holds still (the loop
+does not step). Corrections are stored verbatim, limited in length.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from olaf.envs.base import TaskEnv
+from olaf.errors import OlafError
+from olaf.users.base import Correction, User
+
+MAX_CORRECTION_CHARS = 500
+# Teleoperation keys -> (action index, sign). x forward, y the robot's left, z up, yaw.
+TELEOP_KEYS = {
+    "forward": (0, 1), "backward": (0, -1), "left": (1, 1), "right": (1, -1),
+    "up": (2, 1), "down": (2, -1), "yaw_left": (5, 1), "yaw_right": (5, -1),
+}
+TELEOP_SPEED = 0.5  # fraction of the full action (0.5 = 2.5 cm per step at most)
+
+
+def check_correction(text: str) -> str:
+    if not isinstance(text, str):
+        raise OlafError("the correction must be text")
+    if len(text) > MAX_CORRECTION_CHARS:
+        raise OlafError(f"the correction is {len(text)} characters long; at most {MAX_CORRECTION_CHARS}")
+    if not text.strip():
+        raise OlafError("the correction is empty: say what the robot should have done")
+    return text
+
+
+@dataclass
+class Controls:
+    """What the person has asked for; every method is safe to call from any thread."""
+
+    hz: float = 20.0
+    _lock: threading.Condition = field(default_factory=threading.Condition, repr=False)
+    started: bool = False
+    stop_requested: bool = False
+    correction: str | None = None
+    take_over: bool = False
+    released: bool = False
+    pressed: frozenset[str] = frozenset()
+    gripper_closed: bool = False
+    quit: bool = False
+    status: str = "idle"  # idle, running, stopped, intervening, saved
+
+    def start(self) -> None:
+        with self._lock:
+            self.started = True
+            self._lock.notify_all()
+
+    def stop(self) -> None:
+        with self._lock:
+            if self.status == "running":
+                self.stop_requested = True
+            self._lock.notify_all()
+
+    def correct(self, text: str, take_over: bool = False) -> None:
+        text = check_correction(text)
+        with self._lock:
+            if self.status != "stopped":
+                raise OlafError("the robot is not stopped: stop it before correcting it")
+            self.correction, self.take_over = text, bool(take_over)
+            self.status = "correcting"
+            self._lock.notify_all()
+
+    def keys(self, pressed: list[str], gripper_closed: bool | None = None) -> None:
+        unknown = sorted(set(pressed) - set(TELEOP_KEYS))
+        if unknown:
+            raise OlafError(f"unknown teleoperation keys {unknown}; known: {', '.join(TELEOP_KEYS)}")
+        with self._lock:
+            self.pressed = frozenset(pressed)
+            if gripper_closed is not None:
+                self.gripper_closed = bool(gripper_closed)
+
+    def release(self) -> None:
+        with self._lock:
+            self.released = True
+            self._lock.notify_all()
+
+    def close(self) -> None:
+        with self._lock:
+            self.quit = True
+            self._lock.notify_all()
+
+    def wait(self, predicate, timeout: float | None = None) -> bool:
+        with self._lock:
+            return self._lock.wait_for(lambda: predicate() or self.quit, timeout)
+
+    def snapshot(self) -> dict:
+        with self._lock:
+            return {"status": self.status, "started": self.started, "pressed": sorted(self.pressed),
+                    "gripper_closed": self.gripper_closed}
+
+
+class Quit(KeyboardInterrupt):
+    """The person closed the session: the loop stops as on Ctrl-C, finished episodes are kept."""
+
+
+class HumanUser(User):
+    name = "human"
+
+    def __init__(self, controls: Controls, kind: str = "person", on_step=None) -> None:
+        self.controls = controls
+        self.kind = kind
+        self.on_step = on_step  # called with the env after every step (the browser's camera view)
+        self.steps = 0
+        self._last = 0.0
+
+    def _pace(self, env: TaskEnv) -> None:
+        self.steps = env.t
+        if self.on_step is not None:
+            self.on_step(env)
+        period = 1.0 / self.controls.hz if self.controls.hz > 0 else 0.0
+        delay = self._last + period - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        self._last = time.monotonic()
+
+    def reset(self, env: TaskEnv, seed: int) -> None:
+        c = self.controls
+        with c._lock:
+            c.stop_requested, c.correction, c.take_over, c.released = False, None, False, False
+            c.status = "waiting"
+        if self.on_step is not None:
+            self.on_step(env)
+        if not c.wait(lambda: c.started):
+            raise Quit()
+        with c._lock:
+            c.started, c.status = False, "running"
+            c.gripper_closed = False
+        self._last = time.monotonic()
+
+    def observe(self, env: TaskEnv, action: np.ndarray) -> Correction | None:
+        c = self.controls
+        self._pace(env)
+        if c.quit:
+            raise Quit()
+        if not c.stop_requested:
+            return None
+        with c._lock:
+            c.status, c.stop_requested = "stopped", False
+        if not c.wait(lambda: c.correction is not None):
+            raise Quit()
+        with c._lock:
+            text, c.correction = c.correction, None
+            c.gripper_closed = float(action[6]) > 0
+        return Correction(text=text, kind=self.kind, mistake="", intent={}, onset=-1)
+
+    def wants_to_intervene(self) -> bool:
+        c = self.controls
+        with c._lock:
+            wanted, c.take_over = c.take_over, False
+            c.released = False
+            c.status = "intervening" if wanted else "saving"
+        return wanted
+
+    def intervene(self, env: TaskEnv) -> np.ndarray | None:
+        c = self.controls
+        self._pace(env)
+        if c.quit:
+            raise Quit()
+        with c._lock:
+            if c.released:
+                c.released, c.status = False, "running"
+                return None
+            pressed, closed = c.pressed, c.gripper_closed
+        action = np.zeros(7)
+        for key in pressed:
+            index, sign = TELEOP_KEYS[key]
+            action[index] += sign * TELEOP_SPEED
+        action[6] = 1.0 if closed else -1.0
+        return action

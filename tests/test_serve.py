@@ -1,0 +1,172 @@
+"""The browser front end, end to end in real headless Chromium (Debian's chromium + chromedriver)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import threading
+import time
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from olaf.data.hdf5 import iter_episodes
+from olaf.errors import OlafError
+from olaf.serve import ServeConfig, serve
+
+CHROMIUM, CHROMEDRIVER = shutil.which("chromium"), shutil.which("chromedriver")
+
+
+def _start(config: ServeConfig) -> tuple[str, threading.Thread, object]:
+    ready = threading.Event()
+    thread = threading.Thread(target=serve, args=(config, ready), daemon=True)
+    thread.start()
+    assert ready.wait(120), "server did not start"
+    server = ready.server  # type: ignore[attr-defined]
+    return f"http://127.0.0.1:{server.server_address[1]}", thread, server
+
+
+def _post(url: str, body: dict, headers: dict | None = None) -> tuple[int, dict]:
+    request = urllib.request.Request(url, data=json.dumps(body).encode(), method="POST",
+                                     headers={"Content-Type": "application/json", **(headers or {})})
+    try:
+        with urllib.request.urlopen(request, timeout=10) as response:
+            return response.status, json.loads(response.read())
+    except urllib.error.HTTPError as exc:
+        return exc.code, json.loads(exc.read())
+
+
+@pytest.mark.skipif(not (CHROMIUM and CHROMEDRIVER), reason="needs Debian's chromium and chromium-driver "
+                    "(apt install chromium chromium-driver; .ci/run installs them)")
+def test_browser_teach_session(can_policy: Path, can_demos: Path, tmp_path: Path) -> None:
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    out = tmp_path / "people.hdf5"
+    base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(out), demos=str(can_demos),
+                                              port=0, hz=60.0, max_stops=2))
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for flag in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run", "--window-size=1200,900",
+                 f"--user-data-dir={tmp_path / 'chrome'}"):
+        options.add_argument(flag)
+    browser = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+    try:
+        wait = WebDriverWait(browser, 60, poll_frequency=0.1)
+        status = lambda: browser.find_element(By.ID, "status").text  # noqa: E731
+        step = lambda: int(browser.find_element(By.ID, "step").text)  # noqa: E731
+
+        def until(condition, what: str) -> None:
+            try:
+                wait.until(lambda b: condition())
+            except Exception:
+                raise AssertionError(f"waiting for {what}: status {status()!r}, step {step()}, "
+                                     f"error {browser.find_element(By.ID, 'error').text!r}") from None
+
+        browser.get(base + "/")
+        until(lambda: status() == "waiting", "the page")
+        browser.find_element(By.ID, "start").click()
+        until(lambda: status() == "running" and step() >= 20, "the robot to run")
+        # a second client cannot take over the robot this page drives
+        code, reply = _post(base + "/api/stop", {})
+        assert code == 409 and "another connection drives" in reply["error"]
+        ActionChains(browser).send_keys(" ").perform()  # the space bar stops the robot
+        until(lambda: status() == "stopped", "the stop")
+        stopped_at = step()
+        browser.find_element(By.ID, "correction").send_keys("Move to your left to get above the can.")
+        browser.find_element(By.ID, "takeover").click()
+        browser.find_element(By.ID, "send").click()
+        until(lambda: status() == "intervening", "the take-over")
+        ActionChains(browser).key_down("a").pause(0.5).key_up("a").perform()  # drive to the robot's left
+        browser.find_element(By.ID, "release").click()
+        until(lambda: status() in ("running", "saved", "waiting"), "the release")
+        browser.save_screenshot(str(tmp_path / "page.png"))
+        until(lambda: int(browser.find_element(By.ID, "saved").text) == 1, "the episode to be saved")
+    finally:
+        browser.quit()
+        server.shutdown()
+        thread.join(30)
+    episodes = list(iter_episodes(out))
+    assert len(episodes) == 1
+    episode = episodes[0][1]
+    table = episode.tables["corrections"]
+    assert list(table["text"]) == ["Move to your left to get above the can."] and list(table["kind"]) == ["person"]
+    stop = int(table["step"][0])
+    assert abs(stop - stopped_at) <= 2
+    labels, modes = episode.extras["intv_labels"], episode.action_modes
+    assert (labels[stop - 15:stop] == -10).all() and (labels[:stop - 15] == 0).all()
+    assert modes[stop] == 1 and (labels[modes == 1] == 1).all()
+    driven = episode.actions[modes == 1]
+    assert np.any(driven[:, 1] > 0) and np.allclose(driven[:, [0, 2, 3, 4, 5]], 0)  # only +y: the robot's left
+    assert (tmp_path / "page.png").stat().st_size > 10_000
+
+
+def test_token_is_required_off_loopback(can_policy: Path, tmp_path: Path) -> None:
+    with pytest.raises(OlafError, match="needs a token"):
+        serve(ServeConfig(task="can", policy=str(can_policy), out=str(tmp_path / "a.hdf5"), host="0.0.0.0"))
+
+
+def test_requests_without_the_token_are_refused(can_policy: Path, tmp_path: Path) -> None:
+    base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(tmp_path / "b.hdf5"),
+                                              port=0, token="s3cret"))
+    try:
+        assert _post(base + "/api/start", {})[0] == 401
+        with pytest.raises(urllib.error.HTTPError) as exc:
+            urllib.request.urlopen(base + "/api/state", timeout=10)
+        assert exc.value.code == 401
+        code, reply = _post(base + "/api/stop", {}, {"Authorization": "Bearer s3cret"})
+        assert code == 200 and reply["driver"]
+        code, reply = _post(base + "/api/correct", {"text": "x" * 501}, {"Authorization": "Bearer s3cret",
+                                                                         "X-Olaf-Driver": reply["driver"]})
+        assert code == 400 and "at most 500" in reply["error"]
+        with urllib.request.urlopen(base + "/?token=s3cret", timeout=10) as page:
+            assert b"Teach the robot" in page.read()
+    finally:
+        server.shutdown()
+        thread.join(30)
+    time.sleep(0.1)
+
+
+def test_page_pipeline_relabels_retrains_and_evaluates(can_policy: Path, can_demos: Path, tmp_path: Path) -> None:
+    """Teach one episode through the page's API, then relabel -> retrain -> evaluate from it."""
+    out = tmp_path / "c.hdf5"
+    base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(out), demos=str(can_demos),
+                                              port=0, hz=0, max_stops=1, epochs=1, eval_n=2))
+
+    def state() -> dict:
+        with urllib.request.urlopen(base + "/api/state", timeout=10) as response:
+            return json.loads(response.read())
+
+    def until(condition, seconds: float = 120) -> dict:
+        deadline = time.time() + seconds
+        while time.time() < deadline:
+            s = state()
+            if condition(s):
+                return s
+            time.sleep(0.05)
+        raise AssertionError(f"timed out; state {state()}")
+
+    try:
+        code, reply = _post(base + "/api/pipeline", {})
+        assert code == 400 and "no episodes yet" in reply["error"]
+        driver = {"X-Olaf-Driver": reply["driver"]}
+        assert _post(base + "/api/start", {}, driver)[0] == 200
+        until(lambda s: s["status"] == "running" and s["step"] >= 16)
+        _post(base + "/api/stop", {}, driver)
+        until(lambda s: s["status"] == "stopped")
+        assert _post(base + "/api/correct", {"text": "Go down to the can."}, driver)[0] == 200
+        until(lambda s: s["episodes"] == 1)
+        assert _post(base + "/api/pipeline", {}, driver)[0] == 200
+        final = until(lambda s: s["pipeline"].startswith(("done", "failed")), 300)
+        assert final["pipeline"].startswith("done: 15 steps relabeled"), final["pipeline"]
+        assert (tmp_path / "c_learned" / "policy" / "last.pt").exists()
+    finally:
+        server.shutdown()
+        thread.join(30)
