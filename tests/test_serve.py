@@ -115,7 +115,7 @@ def test_token_is_required_off_loopback(can_policy: Path, tmp_path: Path) -> Non
 
 def test_requests_without_the_token_are_refused(can_policy: Path, tmp_path: Path) -> None:
     base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(tmp_path / "b.hdf5"),
-                                              port=0, token="s3cret"))
+                                              host="0.0.0.0", port=0, token="s3cret"))
     try:
         assert _post(base + "/api/start", {})[0] == 401
         with pytest.raises(urllib.error.HTTPError) as exc:
