@@ -35,7 +35,7 @@ def test_bad_interaction_input(can_policy: Path, tmp_path: Path) -> None:
     result = _olaf("interact", "--task", "square", "--policy", str(can_policy), "--n", "1", "--out", out)
     assert result.returncode == 2 and "trained for task 'can', not 'square'" in result.stderr
     result = _olaf("interact", "--task", "can", "--policy", str(can_policy), "--user", "robot", "--out", out)
-    assert result.returncode == 2 and "unknown user 'robot'; known: simulated" in result.stderr
+    assert result.returncode == 2 and "unknown user 'robot'; known: keyboard, simulated" in result.stderr
     result = _olaf("interact", "--task", "can", "--policy", str(can_policy), "--feedback", "loud", "--out", out)
     assert result.returncode == 2 and "unknown feedback kind 'loud'" in result.stderr
     assert "Traceback" not in result.stderr
