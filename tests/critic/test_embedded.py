@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from olaf.critic.cache import Cache
-from olaf.critic.embedded import MODEL_SHA256, EmbeddedReader, _sha256, mentioned, model_path
+from olaf.critic.embedded import MODEL_SHA256, EmbeddedReader, _sha256, model_path
 from olaf.critic.grounded import GroundedCritic
-from olaf.critic.intent import Intent, Scene
+from olaf.critic.intent import Intent, Scene, mentioned
 from olaf.critic.proposals import Proposal
 from olaf.critic.scene import parse_state_text, scene_from_state
 

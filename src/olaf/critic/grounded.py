@@ -17,7 +17,7 @@ from typing import Any, Protocol
 
 from olaf.critic.base import Decision, Query
 from olaf.critic.cache import Cache, Ledger, cache_key
-from olaf.critic.intent import DIRECTIONS, Intent, Scene, intent_from_simulated, move_index, resolve_motion
+from olaf.critic.intent import Intent, Scene, intent_from_simulated, mentioned, move_index, resolve_motion
 from olaf.critic.proposals import Proposal, gripper_value
 from olaf.errors import OlafError
 
@@ -65,8 +65,6 @@ class KeywordReader:
         if motion == "none" and re.search(r"\b(rotate|turn|twist|align|angle)\b", lowered):
             motion = "rotate"
         if motion in ("none", "rotate"):
-            from olaf.critic.embedded import mentioned
-
             target = mentioned(text, scene)
             if target and motion == "none":
                 motion = "toward"
@@ -116,8 +114,6 @@ class GroundedCritic:
             self.ledger.cache_hits += 1
             intent = Intent(hit["gripper"], hit["motion"], hit["target"])
             if intent.motion in ("toward", "rotate", "none"):  # the object is the scene's business
-                from olaf.critic.embedded import mentioned
-
                 intent = Intent(intent.gripper, intent.motion, mentioned(query.correction, query.scene))
             return intent, {"cached": True, **hit.get("detail", {})}
         start = time.perf_counter()
@@ -144,5 +140,3 @@ def oracle_decision(query: Query) -> Decision:
     """What the oracle chooses for a query (for critic-eval)."""
     return GroundedCritic(OracleReader(), Proposal()).decide(query)
 
-
-__all__ = ["DIRECTIONS", "GroundedCritic", "KeywordReader", "OracleReader", "oracle_decision"]

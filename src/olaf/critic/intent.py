@@ -84,6 +84,18 @@ class Scene:
                       key=lambda n: (-len(n), n))
 
 
+def mentioned(text: str, scene: Scene) -> str | None:
+    """The scene object the text names (the last one named: "leave the can, go to the bin")."""
+    lowered = f" {text.lower()} "
+    best, where = None, -1
+    for noun in scene.nouns():
+        for form in (noun, noun + "s"):
+            at = lowered.rfind(f" {form}")
+            if at > where and not lowered[at + 1 + len(form)].isalpha():
+                best, where = noun, at
+    return scene.landmark(best) if best else None
+
+
 def wrap_degrees(angle: float, period: float = 360.0) -> float:
     return (angle + period / 2) % period - period / 2
 

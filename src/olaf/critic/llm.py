@@ -25,7 +25,7 @@ from olaf.critic.base import Decision, Query
 from olaf.critic.cache import Cache, Ledger, cache_key
 from olaf.critic.intent import ONEDIM_MOVES
 from olaf.critic.prompts import Prompts
-from olaf.critic.proposals import Proposal, to_ints
+from olaf.critic.proposals import Proposal
 from olaf.errors import OlafError
 
 PROTOCOLS = ("cot+summary", "structured")
@@ -233,6 +233,3 @@ class LLMCritic:
 def _schema_format(schema: dict) -> dict:
     return {"type": "json_schema", "json_schema": {"name": "relabel", "strict": True, "schema": schema}}
 
-
-def original_text(query: Query) -> str:
-    return f"[{' '.join(str(v) for v in to_ints(query.original))}]"
