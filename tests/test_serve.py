@@ -167,6 +167,12 @@ def test_page_pipeline_relabels_retrains_and_evaluates(can_policy: Path, can_dem
         final = until(lambda s: s["pipeline"].startswith(("done", "failed")), 300)
         assert final["pipeline"].startswith("done: 15 steps relabeled"), final["pipeline"]
         assert (tmp_path / "c_learned" / "policy" / "last.pt").exists()
+        assert final["videos"], "the retrained policy's rollouts are offered to the page"
+        with urllib.request.urlopen(base + "/api/video?name=" + final["videos"][0], timeout=10) as video:
+            assert video.headers["Content-Type"] == "video/mp4" and len(video.read()) > 1000
+        with pytest.raises(urllib.error.HTTPError) as exc:
+            urllib.request.urlopen(base + "/api/video?name=../../etc/passwd", timeout=10)
+        assert exc.value.code == 404
     finally:
         server.shutdown()
         thread.join(30)

@@ -105,6 +105,7 @@ class Session:
         self.driver: str | None = None
         self.driver_seen = 0.0
         self.pipeline = ""
+        self.videos: dict[str, Path] = {}  # name -> MP4 of the retrained policy's rollouts
         self._lock = threading.Lock()
         self.thread = threading.Thread(target=self._loop, daemon=True)
 
@@ -163,7 +164,7 @@ class Session:
                          and time.monotonic() - self.driver_seen < DRIVER_TIMEOUT)
             frame = self.frame_id
         state = {**self.controls.snapshot(), "step": self.user.steps, "episodes": self.episodes, "frame": frame,
-                 "driven_by_other": other, "pipeline": self.pipeline}
+                 "driven_by_other": other, "pipeline": self.pipeline, "videos": sorted(self.videos)}
         if self.error:
             state["status"] = f"error: {self.error}"
         return state
@@ -198,6 +199,7 @@ class Session:
                 n = self.config.eval_n
                 before = evaluate(self.config.policy, self.config.task, n=n, progress=False)
                 after = evaluate(folder / "policy", self.config.task, n=n, progress=False, video_dir=folder / "videos")
+                self.videos = {Path(v).name: Path(v) for v in after.videos}
                 self.pipeline = (f"done: {relabeled.relabeled_steps} steps relabeled; success before "
                                  f"{before.successes}/{n}, after {after.successes}/{n} (policy and rollout videos "
                                  f"in {folder})")
@@ -250,6 +252,11 @@ def make_handler(session: Session, token: str | None):
                     return self._json(200, session.state(driver))
                 if url.path == "/api/frame.png":
                     return self._send(200, session.frame, "image/png")
+                if url.path == "/api/video":  # only the files the pipeline wrote, by name
+                    path = session.videos.get(query.get("name", [""])[0])
+                    if path is None or not path.exists():
+                        return self._json(404, {"error": "no such video"})
+                    return self._send(200, path.read_bytes(), "video/mp4")
                 return self._json(404, {"error": f"no such page {url.path}"})
             length = int(self.headers.get("Content-Length") or 0)
             if length > MAX_BODY:
