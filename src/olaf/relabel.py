@@ -28,7 +28,15 @@ from olaf.critic.cache import DEFAULT_CACHE, Ledger
 from olaf.critic.proposals import Proposal, check_proposal, to_ints
 from olaf.critic.scene import query_at
 from olaf.data.episode import Episode
-from olaf.data.hdf5 import DatasetWriter, check_output_path, env_args_of, episode_names, open_dataset, read_episode
+from olaf.data.hdf5 import (
+    DatasetWriter,
+    check_output_path,
+    decode_attr,
+    env_args_of,
+    episode_names,
+    open_dataset,
+    read_episode,
+)
 from olaf.data.schema import CORRECTIONS_KEY, INTV_LABELS_KEY, ActionMode, IntvLabel
 from olaf.envs import make_env
 from olaf.envs.base import EnvConfig, TaskEnv
@@ -98,18 +106,23 @@ def env_for(f) -> TaskEnv:
 
 
 def dataset_k(f) -> int:
-    raw = f["data"].attrs.get("olaf_interact")
+    """The K the interaction dataset was labeled with (15, the paper's, if it does not say)."""
+    interact = decode_attr(f["data"].attrs.get("olaf_interact", "{}"))
     try:
-        return int(json.loads(raw)["k"]) if raw is not None else 15
-    except (TypeError, ValueError, KeyError, json.JSONDecodeError):
+        return int(interact["k"])
+    except (TypeError, ValueError, KeyError):
         return 15
+
+
+def not_interaction(where: str) -> DatasetError:
+    return DatasetError(f"{where}: no corrections table or intv_labels: not an interaction dataset "
+                        "(write one with `olaf interact`)")
 
 
 def stops_of(episode: Episode, name: str) -> list[dict[str, Any]]:
     """The stops of an interaction episode, one dict per corrections row."""
     if CORRECTIONS_KEY not in episode.tables or INTV_LABELS_KEY not in episode.extras:
-        raise DatasetError(f"{name}: no corrections table or intv_labels: not an interaction dataset "
-                           "(write one with `olaf interact`)")
+        raise not_interaction(name)
     table = episode.tables[CORRECTIONS_KEY]
     rows = []
     for j in range(len(table["step"])):
@@ -232,15 +245,13 @@ def relabel(interactions: str | Path, out: str | Path, config: RelabelConfig, ov
         names = episode_names(f)
         for name in names:
             if CORRECTIONS_KEY not in f["data"][name] or INTV_LABELS_KEY not in f["data"][name]:
-                raise DatasetError(f"{interactions}: {name} has no corrections table or intv_labels: not an "
-                                   "interaction dataset (write one with `olaf interact`)")
+                raise not_interaction(f"{interactions}: {name}")
         k = config.k or dataset_k(f)
         critic = critic or make_critic(config.critic, proposal, protocol=config.protocol,
                                        cache_dir=config.cache_dir, temperature=config.temperature,
                                        options=config.options)
         env = env_for(f)
-        attrs = {key: json.loads(v) if isinstance(v, str) and v[:1] == "{" else v
-                 for key, v in f["data"].attrs.items() if key.startswith("olaf_")}
+        attrs = {key: decode_attr(v) for key, v in f["data"].attrs.items() if key.startswith("olaf_")}
         attrs["olaf_relabel"] = {**asdict(config), "k": k, "source": str(interactions),
                                  "options": {key: v for key, v in config.options.items() if "key" not in key.lower()}}
         total = sum(len(f["data"][n][CORRECTIONS_KEY]["step"]) for n in names)

@@ -136,8 +136,7 @@ class Session:
                 episode.attrs["user"] = "browser"
                 self.writer.add(episode)
                 self.episodes += 1
-                with self.controls._lock:
-                    self.controls.status = "saved"
+                self.controls.set_status("saved")
         except Quit:
             pass
         except Exception as exc:  # shown on the page; finished episodes are already on disk

@@ -68,13 +68,13 @@ class CriticReport:
 def load_queries(paths: list[str | Path], limit: int | None = None) -> list[tuple[Query, str]]:
     """(query at the stop, mistake) for every stop of the interaction datasets (at most ``limit``
     from each)."""
-    from olaf.relabel import env_for, region, stops_of
+    from olaf.relabel import dataset_k, env_for, region, stops_of
 
     out = []
     for path in paths:
         taken = 0
         with open_dataset(path) as f:
-            env = env_for(f)
+            env, k = env_for(f), dataset_k(f)
             try:
                 for name in episode_names(f):
                     if limit is not None and taken >= limit:
@@ -85,7 +85,7 @@ def load_queries(paths: list[str | Path], limit: int | None = None) -> list[tupl
                         if not stop["intent"]:
                             raise OlafError(f"{path}:{name}: a stop without the simulated user's intent; critic-eval "
                                             "needs simulated-user data")
-                        steps = region(episode, stop["step"], 15)
+                        steps = region(episode, stop["step"], k)
                         last = steps[-1] if steps else max(stop["step"] - 1, 0)
                         query = query_at(env, stop["state"], stop["text"], episode.actions[last], stop["kind"],
                                          stop["intent"])

@@ -191,7 +191,7 @@ def env_args_of(f: h5py.File) -> dict[str, Any]:
         raise DatasetError(f"{f.filename}: data.attrs['env_args'] is missing or not JSON") from exc
 
 
-def _decode_attr(value: Any) -> Any:
+def decode_attr(value: Any) -> Any:
     if isinstance(value, bytes):
         value = value.decode()
     if isinstance(value, str) and value[:1] in "[{":
@@ -214,7 +214,7 @@ def read_episode(group: h5py.Group) -> Episode:
         dones=group["dones"][()],
         states=group["states"][()],
         action_modes=group["action_modes"][()],
-        attrs={k: _decode_attr(v) for k, v in group.attrs.items() if k != "num_samples"},
+        attrs={k: decode_attr(v) for k, v in group.attrs.items() if k != "num_samples"},
         extras={k: group[k][()] for k in group if k not in known and isinstance(group[k], h5py.Dataset)},
         tables={k: {c: _read_column(group[k][c]) for c in group[k]}
                 for k in group if k not in known and isinstance(group[k], h5py.Group)},

@@ -89,6 +89,11 @@ class Controls:
             self.released = True
             self._lock.notify_all()
 
+    def set_status(self, status: str) -> None:
+        with self._lock:
+            self.status = status
+            self._lock.notify_all()
+
     def close(self) -> None:
         with self._lock:
             self.quit = True
