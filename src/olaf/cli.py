@@ -111,7 +111,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
         data=args.data, data_weights=args.data_weight, policy=args.policy, preset=args.preset,
         policy_overrides=_parse_overrides(args.set), epochs=args.epochs, steps_per_epoch=args.steps_per_epoch,
         seed=args.seed, weighting=args.weighting, eval_every=args.eval_every, eval_n=args.eval_n,
-        eval_workers=args.workers, threads=args.threads,
+        eval_workers=args.workers, threads=args.threads, scheme=args.scheme,
+        scheme_options=_parse_overrides(args.scheme_option), init=args.init,
     )
     metrics = train(config, args.out, resume=args.resume, overwrite=args.overwrite)
     summary = {k: v for k, v in metrics.items() if k not in ("epochs", "evals")}
@@ -179,7 +180,49 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_experiment(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from olaf.experiment import load_config, run_experiment, slug
+
+    overrides = _parse_overrides(args.set)
+    if args.critic:
+        overrides["critic"] = args.critic
+    if args.tasks:
+        overrides["tasks"] = args.tasks.split(",")
+    if args.seeds:
+        overrides["seeds"] = [int(s) for s in args.seeds.split(",")]
+    if args.option:
+        overrides["critic_options"] = _critic_options(args.option)
+    config = load_config(args.config, overrides)
+    out = Path(args.out or Path("runs") / slug(Path(args.config).stem))
+    results = run_experiment(config, out, executor=args.executor, workers=args.workers, address=args.address,
+                             overwrite=args.overwrite)
+    print()
+    print((out / "results.md").read_text())
+    print(f"results in {out}/: results.md, results.json, " + ", ".join(Path(p).name for p in results["plots"]))
+    return 1 if results["missing"] else 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    import json
+    from pathlib import Path
+
+    from olaf.experiment import ExperimentConfig
+    from olaf.report import write_report
+
+    out = Path(args.results)
+    if not (out / "config.json").exists():
+        raise OlafError(f"{out} is not an experiment folder (no config.json)")
+    config = ExperimentConfig.from_dict(json.loads((out / "config.json").read_text()))
+    write_report(config, out)
+    print((out / "results.md").read_text())
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
+    from olaf.policies.weighting import SCHEMES
+
     parser = argparse.ArgumentParser(prog="olaf", description="Teach a robot by talking to it.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
@@ -215,6 +258,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--eval-n", type=_positive_int, default=50, help="rollouts per evaluation")
     p.add_argument("--workers", type=_positive_int, default=1, help="rollout processes")
     p.add_argument("--threads", type=_positive_int, default=1, help="torch threads for training")
+    p.add_argument("--scheme", default="uniform", choices=SCHEMES,
+                   help="sample weighting by label: uniform (BC), hg-dagger, iwr, sirius, olaf, olaf-sirius")
+    p.add_argument("--scheme-option", action="append", default=[], metavar="KEY=VALUE",
+                   help="weighting option (olaf-sirius: preintv_ratio)")
+    p.add_argument("--init", help="start from this checkpoint (fine-tune) instead of from scratch")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from last.pt")
     p.add_argument("--overwrite", action="store_true", help="replace the run in --out")
     p.set_defaults(func=_cmd_train)
@@ -309,6 +357,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--hz", type=float, default=20.0, help="robot speed in steps per second (default 20)")
     p.add_argument("--overwrite", action="store_true")
     p.set_defaults(func=_cmd_serve)
+
+    from olaf.experiment import PRESETS
+
+    p = sub.add_parser("experiment", help="run a grid of task x method x seed and write the paper's tables")
+    p.add_argument("config", help=f"a preset ({', '.join(PRESETS)}) or a JSON config file")
+    p.add_argument("--out", help="results folder (default runs/<config name>); a rerun resumes it")
+    p.add_argument("--executor", default="local", choices=["local", "ray"], help="local processes or a Ray cluster")
+    p.add_argument("--workers", type=_positive_int, default=2, help="parallel jobs (local) or CPUs (local Ray)")
+    p.add_argument("--address", help="Ray cluster address (with --executor ray; default: start a local one)")
+    p.add_argument("--critic", choices=CRITICS, help="override the config's critic")
+    p.add_argument("--tasks", help="override the tasks, comma-separated")
+    p.add_argument("--seeds", help="override the seeds, comma-separated")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
+    p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
+                   help="openai critic option: base_url, model, api_key_env, ...")
+    p.add_argument("--overwrite", action="store_true", help="delete the results folder and start over")
+    p.set_defaults(func=_cmd_experiment)
+
+    p = sub.add_parser("report", help="rewrite an experiment folder's tables and plots from what has finished")
+    p.add_argument("results", help="experiment results folder")
+    p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser("tasks", help="list the tasks")
     p.set_defaults(func=_cmd_tasks)

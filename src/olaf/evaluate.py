@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,6 +21,14 @@ from olaf.policies.checkpoint import PolicyInfo, load_policy
 from olaf.policies.runner import PolicyRunner
 
 EVAL_SEED_BASE = 100_000  # evaluation episodes never reuse the seeds demos are collected with
+RolloutMap = Callable[[Callable[[tuple], Any], list[tuple]], list[Any]]
+_rollout_map: RolloutMap | None = None  # set by an executor that fans rollouts out (Ray)
+
+
+def set_rollout_map(fn: RolloutMap | None) -> None:
+    """Run evaluation chunks with ``fn(worker, jobs)`` instead of local processes (None: processes)."""
+    global _rollout_map
+    _rollout_map = fn
 
 
 @dataclass
@@ -109,6 +118,18 @@ def _worker(args: tuple) -> tuple[list[dict[str, Any]], list[str]]:
     return _run_seeds(policy, task, seeds, horizon, video_dir, video_seeds, progress=False)
 
 
+def _process_map(jobs: list[tuple]) -> list[Any]:
+    pool = mp.get_context("spawn").Pool(len(jobs))
+    try:
+        return pool.map(_worker, jobs)
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.close()  # workers exit on their own: terminate() would leak their semaphores
+        pool.join()
+
+
 def evaluate(checkpoint: str | Path, task: str | None = None, n: int = 50, seed: int = EVAL_SEED_BASE,
              horizon: int | None = None, workers: int = 1, video_dir: str | Path | None = None,
              videos: int = 3, progress: bool = True) -> EvalResult:
@@ -133,16 +154,8 @@ def evaluate(checkpoint: str | Path, task: str | None = None, n: int = 50, seed:
         episodes, written = _run_seeds(policy, task, seeds, horizon, vdir, video_seeds, progress)
     else:
         chunks = [seeds[i::workers] for i in range(workers)]
-        jobs = [(str(checkpoint), task, c, horizon, vdir, video_seeds) for c in chunks if c]
-        pool = mp.get_context("spawn").Pool(len(jobs))
-        try:
-            parts = pool.map(_worker, jobs)
-        except BaseException:
-            pool.terminate()
-            raise
-        finally:
-            pool.close()  # workers exit on their own: terminate() would leak their semaphores
-            pool.join()
+        jobs = [(str(Path(checkpoint).resolve()), task, c, horizon, vdir, video_seeds) for c in chunks if c]
+        parts = _rollout_map(_worker, jobs) if _rollout_map is not None else _process_map(jobs)
         episodes = sorted((e for part, _ in parts for e in part), key=lambda e: e["seed"])
         written = sorted(v for _, vs in parts for v in vs)
     return EvalResult(

@@ -26,7 +26,8 @@ from olaf.errors import OlafError
 from olaf.files import atomic_write
 from olaf.policies import POLICY_CONFIGS
 from olaf.policies.base import BCPolicy, Normalization
-from olaf.policies.checkpoint import build_policy, read_checkpoint, save_checkpoint
+from olaf.policies.checkpoint import build_policy, load_policy, read_checkpoint, save_checkpoint
+from olaf.policies.weighting import check_scheme, scheme_weights
 
 WEIGHTINGS = ("sampling", "loss")
 
@@ -42,6 +43,9 @@ class TrainConfig:
     steps_per_epoch: int = 500
     seed: int = 0
     weighting: str = "sampling"
+    scheme: str = "uniform"  # sample weighting scheme (olaf.policies.weighting)
+    scheme_options: dict[str, float] = field(default_factory=dict)
+    init: str | None = None  # start from this checkpoint's weights (None: from scratch)
     eval_every: int = 0
     eval_n: int = 50
     eval_workers: int = 1
@@ -61,6 +65,7 @@ class TrainConfig:
             raise ValueError(f"eval_every must be >= 0 (0: no evaluation), got {self.eval_every}")
         if self.weighting not in WEIGHTINGS:
             raise ValueError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
+        check_scheme(self.scheme)
         self.policy_config()  # fail early on a bad preset or override
 
     def policy_config(self) -> Any:
@@ -145,11 +150,21 @@ def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite:
             raise OlafError(f"{out}/config.json differs from this run's config; resume with the same arguments")
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(config.threads)
-    policy_config = config.policy_config()
+    init = None
+    if config.init:  # fine-tune: the checkpoint's architecture, settings and normalization
+        init, info = load_policy(config.init)
+        if init.name != config.policy:
+            raise OlafError(f"init checkpoint {config.init} is a {init.name} policy; this run trains {config.policy}")
+    policy_config = init.config if init is not None else config.policy_config()
     data = SequenceDataset(config.data, policy_config.obs_keys, policy_config.history, config.data_weights)
-    norm = Normalization.fit(data.obs)
+    if init is not None and info.task != data.task:
+        raise OlafError(f"init checkpoint {config.init} is for task {info.task!r}, the data for {data.task!r}")
+    data.weights = data.weights * scheme_weights(config.scheme, data.labels, data.status, **config.scheme_options)
     torch.manual_seed(config.seed)
-    policy = build_policy(config.policy, asdict(policy_config), data.obs_shapes, norm)
+    if init is not None:
+        policy = init
+    else:
+        policy = build_policy(config.policy, asdict(policy_config), data.obs_shapes, Normalization.fit(data.obs))
     optimizer = torch.optim.Adam(policy.parameters(), lr=policy_config.lr, weight_decay=policy_config.weight_decay)
     metrics: dict[str, Any] = {"epochs": [], "evals": []}
     start_epoch = 1

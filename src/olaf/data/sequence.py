@@ -13,9 +13,20 @@ from pathlib import Path
 import numpy as np
 
 from olaf.data.hdf5 import env_args_of, episode_names, open_dataset
+from olaf.data.schema import INTV_LABELS_KEY, ActionMode, IntvLabel
 from olaf.errors import DatasetError
 
 WEIGHTS_KEY = "weights"
+STATUS_KEY = "relabel_status"  # written by olaf.relabel: 1 relabeled, 0 untouched, -1 failed
+
+
+def step_labels(group) -> np.ndarray:
+    """An episode's ``intv_labels``; episodes without them (demos) are labeled by who acted."""
+    if INTV_LABELS_KEY in group:
+        return group[INTV_LABELS_KEY][()].astype(np.int64)
+    modes = group["action_modes"][()]
+    return np.select([modes == int(ActionMode.DEMO), modes == int(ActionMode.INTERVENTION)],
+                     [int(IntvLabel.DEMO), int(IntvLabel.INTERVENTION)], int(IntvLabel.ROBOT)).astype(np.int64)
 
 
 class SequenceDataset:
@@ -32,7 +43,7 @@ class SequenceDataset:
         self.history = history
         self.paths = [str(p) for p in paths]
         obs: dict[str, list[np.ndarray]] = {k: [] for k in self.obs_keys}
-        actions, weights, starts = [], [], []
+        actions, weights, starts, labels, status = [], [], [], [], []
         self.task: str | None = None
         self.env_args: dict | None = None
         offset = 0
@@ -56,6 +67,9 @@ class SequenceDataset:
                     actions.append(group["actions"][()].astype(np.float32))
                     w = group[WEIGHTS_KEY][()] if WEIGHTS_KEY in group else np.ones(n)
                     weights.append(np.asarray(w, dtype=np.float64) * scale)
+                    labels.append(step_labels(group))
+                    status.append(group[STATUS_KEY][()].astype(np.int64) if STATUS_KEY in group
+                                  else np.zeros(n, dtype=np.int64))
                     starts.append(np.full(n, offset))
                     offset += n
         if offset == 0:
@@ -63,6 +77,8 @@ class SequenceDataset:
         self.obs = {k: np.concatenate(v) for k, v in obs.items()}
         self.actions = np.concatenate(actions)
         self.weights = np.concatenate(weights)
+        self.labels = np.concatenate(labels)  # intv_labels per sample (demos -1)
+        self.status = np.concatenate(status)  # relabel_status per sample
         if np.any(self.weights < 0) or not np.all(np.isfinite(self.weights)):
             raise DatasetError("sample weights must be finite and >= 0")
         episode_start = np.concatenate(starts)

@@ -1,0 +1,135 @@
+"""An experiment's results as the paper prints them: markdown tables and success-rate curves."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from olaf.errors import OlafError
+from olaf.evaluate import mean_std
+from olaf.experiment import ExperimentConfig, plan, read_done, write_json
+
+
+def collect_results(config: ExperimentConfig, out: Path) -> dict[str, Any]:
+    """Every finished stage's numbers, and per (task, method) the mean and std over seeds."""
+    phases = plan(config)
+    stages = [s for phase in phases for s in phase]
+    done = {s.label: read_done(out, s) for s in stages}
+    missing = [label for label, d in done.items() if d is None]
+    cells = [done[s.label] for s in phases[3] if done[s.label] is not None]
+    pretrained = {(s.task, s.seed): done[s.label]["success_rate"] for s in phases[0] if done[s.label] is not None}
+    summary: dict[str, dict[str, Any]] = {}
+    for task in config.tasks:
+        rows = {"Pretrained policy": [pretrained[(task, seed)] for seed in config.seeds if (task, seed) in pretrained]}
+        for method in config.methods:
+            rows[method.name] = [c["best_success_rate"] for c in cells if c["task"] == task and c["method"] == method.name]
+        summary[task] = {name: {"rates": rates, "mean": float(np.mean(rates)) if rates else None,
+                                "std": float(np.std(rates)) if rates else None} for name, rates in rows.items()}
+    seconds: dict[str, float] = {}
+    for s in stages:
+        if done[s.label] is not None:
+            seconds[s.kind] = seconds.get(s.kind, 0.0) + float(done[s.label].get("seconds", 0.0))
+    stats = [done[s.label] | {"key": s.key, "task": s.task, "seed": s.seed}
+             for s in phases[1] + phases[2] if done[s.label] is not None]
+    return {"name": config.name, "description": config.description, "summary": summary, "cells": cells,
+            "data": stats, "missing": missing, "compute_seconds": seconds}
+
+
+def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
+    tasks = config.tasks
+    lines = [f"# {config.name}", ""]
+    if config.description:
+        lines += [config.description, ""]
+    lines += [f"Best success rate over checkpoints (every {config.retrain.eval_every} epochs, "
+              f"{config.retrain.eval_n} rollouts each), mean ± std over seeds {config.seeds}; critic "
+              f"`{config.critic}`; M = {config.demos or 'task default'} demos, N = {config.interactions} "
+              f"interaction episodes, K = {config.k}. The pretrained policy is evaluated once "
+              f"({config.pretrain_eval_n} rollouts).", ""]
+    lines += ["| Method | " + " | ".join(t.capitalize() for t in tasks) + " |",
+              "|---|" + "---|" * len(tasks)]
+    names = ["Pretrained policy"] + [m.name for m in config.methods]
+    for name in names:
+        row = []
+        for task in tasks:
+            entry = results["summary"][task][name]
+            n = len(entry["rates"])
+            text = mean_std(entry["rates"]) if n else "-"
+            row.append(text + (f" ({n}/{len(config.seeds)} seeds)" if 0 < n < len(config.seeds) else ""))
+        lines.append(f"| {name} | " + " | ".join(row) + " |")
+    lines += ["", "Per seed (best success, best epoch; training data: samples and share of batches per class):", "",
+              "| Task | Method | Seed | Best | Epoch | Last | Data |", "|---|---|---|---|---|---|---|"]
+    for cell in sorted(results["cells"], key=lambda c: (tasks.index(c["task"]), names.index(c["method"]), c["seed"])):
+        mix = ", ".join(f"{k} {v['samples']} ({v['share']:.0%})" for k, v in cell["data"].items())
+        lines.append(f"| {cell['task']} | {cell['method']} | {cell['seed']} | {cell['best_success_rate']:.0%} | "
+                     f"{cell['best_epoch']} | {cell['last_success_rate']:.0%} | {mix} |")
+    if results["data"]:
+        lines += ["", "Interaction and relabeled data:", "", "| Task | Seed | Dataset | Numbers |", "|---|---|---|---|"]
+        for d in results["data"]:
+            keep = {k: v for k, v in d.items() if k in ("episodes", "stops", "successes", "interventions",
+                                                         "relabeled_steps", "failed_stops", "critic_calls")}
+            lines.append(f"| {d['task']} | {d['seed']} | {d['key']} | "
+                         + ", ".join(f"{k} {v}" for k, v in keep.items()) + " |")
+    secs = results["compute_seconds"]
+    lines += ["", "Compute (summed over jobs): " + ", ".join(f"{k} {v / 60:.1f} min" for k, v in secs.items())
+              + f"; wall time of the last run {results.get('wall_seconds', 0) / 60:.1f} min."]
+    if results["missing"]:
+        lines += ["", f"Unfinished: {len(results['missing'])} job(s) (rerun the same command to finish them)."]
+    return "\n".join(lines) + "\n"
+
+
+def plot_curves(config: ExperimentConfig, results: dict[str, Any], out: Path) -> list[Path]:
+    """One PNG per task: success rate against epoch, mean over seeds with a band of one std."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise OlafError("plots need matplotlib (a core dependency of olaf); reinstall olaf") from None
+    paths = []
+    for task in config.tasks:
+        fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
+        pretrained = results["summary"][task]["Pretrained policy"]
+        if pretrained["rates"]:
+            ax.axhline(100 * pretrained["mean"], color="gray", linestyle="--", label="Pretrained policy")
+        for method in config.methods:
+            curves = [c["curve"] for c in results["cells"] if c["task"] == task and c["method"] == method.name]
+            if not curves:
+                continue
+            length = min(len(c) for c in curves)
+            epochs = np.array([p[0] for p in curves[0][:length]])
+            rates = 100 * np.array([[p[1] for p in c[:length]] for c in curves])
+            mean, std = rates.mean(0), rates.std(0)
+            (line,) = ax.plot(epochs, mean, marker="o", label=f"{method.name} (n={len(curves)})")
+            ax.fill_between(epochs, mean - std, mean + std, color=line.get_color(), alpha=0.15)
+        ax.set_xlabel("epoch")
+        ax.set_ylabel("success rate (%)")
+        ax.set_ylim(0, 100)
+        ax.set_title(f"{config.name}: {task}")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+        fig.tight_layout()
+        path = out / f"curves_{task}.png"
+        fig.savefig(path)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def write_report(config: ExperimentConfig, out: Path, wall_seconds: float = 0.0) -> dict[str, Any]:
+    results = collect_results(config, out)
+    results["wall_seconds"] = wall_seconds
+    results["plots"] = [str(p) for p in plot_curves(config, results, out)]
+    write_json(out / "results.json", results)
+    (out / "results.md").write_text(markdown(config, results))
+    return results
+
+
+def load_results(out: Path) -> dict[str, Any]:
+    path = out / "results.json"
+    if not path.exists():
+        raise OlafError(f"{out} has no results.json (run `olaf experiment` into it first)")
+    return json.loads(path.read_text())
