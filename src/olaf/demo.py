@@ -1,10 +1,11 @@
-"""``make demo``: run the pipeline as far as it exists, end to end on Can, and say what it did.
+"""``make demo``: the whole OLAF loop on Can, offline, and the BC vs OLAF table it measures.
 
-Today: scripted-expert demonstrations (robomimic-layout HDF5, validated), a pretrained BC policy
-with the task's calibrated defaults, its success rate over seeded rollouts, and interaction
-episodes in which the simulated user stops the policy and corrects it (long feedback), stored
-with their labels, and the relabeling of the 15 steps before each stop by the embedded (offline)
-critic. Retraining and the BC vs OLAF table come next.
+For each seed: scripted-expert demonstrations, a pretrained BC policy (the task's calibrated
+defaults) and its success rate; interaction episodes in which the simulated user stops the
+policy and says what it should have done (long feedback, verbal only); the 15 steps before each
+stop relabeled by the embedded (offline, no key) critic; then BC (self-imitation) and OLAF
+retrained on demos + those episodes, as is and relabeled, evaluated every 10 epochs. It is
+``olaf experiment demo`` with a running commentary; rerunning it resumes (``--fresh`` restarts).
 """
 
 from __future__ import annotations
@@ -17,72 +18,57 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from olaf.critic.intent import ONEDIM_MOVES
-from olaf.data.hdf5 import iter_episodes
-from olaf.data.validate import check_dataset
-from olaf.envs import make_env
-from olaf.interact import InteractConfig, interact
-from olaf.pretrain import pretrain, pretrain_defaults
+from olaf.experiment import load_config, run_experiment
+
+
+def _move_text(decision: dict) -> str:
+    if not decision["ok"]:
+        return f"failed: {decision['error']}"
+    axis, sign = ONEDIM_MOVES[decision["index"]]
+    grip = {None: "", -1.0: ", open gripper", 1.0: ", close gripper"}.get(decision["grip"], "")
+    return f"{'+' if sign > 0 else '-'}{axis}{grip}"
+
+
+def correction_table(audit: Path, limit: int = 8) -> str:
+    """What the critic made of the first corrections: text -> intent read -> chosen move."""
+    lines = ["| correction | intent read | chosen move |", "|---|---|---|"]
+    for line in audit.read_text().splitlines()[:limit]:
+        record = json.loads(line)
+        intent = record["audit"].get("intent") or {}
+        what = f"{intent.get('gripper')}, {intent.get('motion')}" + (
+            f" ({intent['target']})" if intent.get("target") else "")
+        lines.append(f"| {record['correction']} | {what} | {_move_text(record['decision'])} |")
+    return "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m olaf.demo", description=__doc__)
-    parser.add_argument("--out", default="demo_out", help="output folder (default demo_out)")
-    parser.add_argument("--task", default="can")
-    parser.add_argument("--eval-n", type=int, default=30, help="evaluation rollouts (default 30)")
-    parser.add_argument("--interactions", type=int, default=20, help="interaction episodes (default 20)")
+    parser.add_argument("--out", default="demo_out", help="results folder (default demo_out)")
+    parser.add_argument("--workers", type=int, default=2, help="parallel jobs (default 2, one per core)")
+    parser.add_argument("--seeds", default="0,1", help="comma-separated seeds (default 0,1)")
+    parser.add_argument("--fresh", action="store_true", help="delete an earlier demo's results first")
     args = parser.parse_args(argv)
     start = time.time()
-    out = Path(args.out) / args.task
-    out.mkdir(parents=True, exist_ok=True)
-    settings = pretrain_defaults(args.task)
-    print(f"olaf demo on {args.task}: {settings.demos} expert demos (noise {settings.noise}, jitter "
-          f"{settings.jitter}), {settings.policy} ({settings.preset}) for {settings.epochs} epochs\n")
-    print("1/4 demonstrations and pretraining")
-    metrics = pretrain(args.task, out, seed=0, eval_n=args.eval_n, workers=2, overwrite=True)
-    report = check_dataset(out / "demos.hdf5")
-    print(f"    validated: {report.summary()}")
-    print(f"2/4 pretrained policy: success {metrics['last_success_rate']:.0%} over {args.eval_n} rollouts "
-          f"(calibrated target 30-75%)")
-    print(f"3/4 {args.interactions} interaction episodes with the simulated user (long feedback, verbal only)")
-    config = InteractConfig(task=args.task, policy=str(out / "policy"), feedback="long", n=args.interactions)
-    summary = interact(config, out / "interactions.hdf5", overwrite=True)
-    check_dataset(out / "interactions.hdf5")
-    print(f"    {summary.text()}\n")
-    print("| episode | steps | stopped at | mistake | correction |")
-    print("|---|---|---|---|---|")
-    for name, episode in iter_episodes(out / "interactions.hdf5"):
-        table = episode.tables["corrections"]
-        for step, mistake, text in zip(table["step"], table["mistake"], table["text"]):
-            print(f"| {name} | {len(episode)} | {step} | {mistake} | {text} |")
-    stops = [e for _, e in iter_episodes(out / "interactions.hdf5") if e.attrs["stops"]]
-    if stops:
-        table = stops[0].tables["corrections"]
-        print(f"\nWhat the LLM critic will read at the first stop ({table['text'][0]!r}):\n")
-        env = make_env(args.task)
-        print(env.task_text())
-        print()
-        print(table["state_text"][0])
-        env.close()
-    print("\n4/4 relabeling the 15 steps before each stop with the embedded critic (offline, no key)")
-    from olaf.relabel import RelabelConfig, audit_path, relabel
-
-    relabeled = relabel(out / "interactions.hdf5", out / "relabeled.hdf5",
-                        RelabelConfig(critic="embedded", cache_dir=str(out / "critic_cache")), overwrite=True)
-    check_dataset(out / "relabeled.hdf5")
-    print(f"    {relabeled.text()}\n")
-    print("| correction | intent read | chosen move | gripper |")
-    print("|---|---|---|---|")
-    for line in audit_path(out / "relabeled.hdf5").read_text().splitlines():
-        record = json.loads(line)
-        decision, intent = record["decision"], record["audit"].get("intent") or {}
-        move = ONEDIM_MOVES[decision["index"]] if decision["ok"] else None
-        what = f"{intent.get('motion')}" + (f" ({intent['target']})" if intent.get("target") else "")
-        grip = {None: "-", -1.0: "open", 1.0: "close"}.get(decision["grip"], "-")
-        chosen = f"{'+' if move[1] > 0 else '-'}{move[0]}" if move else f"failed: {decision['error']}"
-        print(f"| {record['correction']} | {intent.get('gripper')}, {what} | {chosen} | {grip} |")
-    print(f"\nEverything is in {out}/ ({time.time() - start:.0f} s). Next stage (not yet in the demo): "
-          "retraining on demos + relabeled data, BC vs OLAF table.")
-    return 0
+    config = load_config("demo", {"seeds": [int(s) for s in args.seeds.split(",")]})
+    out = Path(args.out)
+    print(f"olaf demo: {config.description}\n"
+          f"Seeds {config.seeds}; {config.interactions} interaction episodes per seed; "
+          f"retraining evaluated every {config.retrain.eval_every} epochs on {config.retrain.eval_n} rollouts.\n")
+    results = run_experiment(config, out, workers=args.workers, overwrite=args.fresh)
+    seed = config.seeds[0]
+    audits = sorted((out / "can" / f"seed{seed}").glob("*relabel*.critic.jsonl"))
+    if audits:
+        print(f"\nWhat the embedded critic made of the simulated user's corrections (seed {seed}):\n")
+        print(correction_table(audits[0]))
+    print("\n" + (out / "results.md").read_text())
+    summary = results["summary"]["can"]
+    bc, olaf = summary["BC (self-imitation)"], summary["OLAF (long feedback)"]
+    if bc["mean"] is not None and olaf["mean"] is not None:
+        gap = 100 * (olaf["mean"] - bc["mean"])
+        print(f"OLAF - BC: {gap:+.1f} points (mean over {len(olaf['rates'])} seeds; per seed OLAF "
+              f"{[round(100 * r) for r in olaf['rates']]} vs BC {[round(100 * r) for r in bc['rates']]}).")
+    print(f"Plot: {out / 'curves_can.png'}. Everything is in {out}/ ({(time.time() - start) / 60:.1f} min).")
+    return 1 if results["missing"] else 0
 
 
 if __name__ == "__main__":

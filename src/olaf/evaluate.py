@@ -23,12 +23,18 @@ from olaf.policies.runner import PolicyRunner
 EVAL_SEED_BASE = 100_000  # evaluation episodes never reuse the seeds demos are collected with
 RolloutMap = Callable[[Callable[[tuple], Any], list[tuple]], list[Any]]
 _rollout_map: RolloutMap | None = None  # set by an executor that fans rollouts out (Ray)
+_rollout_backend = "processes"
 
 
-def set_rollout_map(fn: RolloutMap | None) -> None:
+def set_rollout_map(fn: RolloutMap | None, backend: str = "processes") -> None:
     """Run evaluation chunks with ``fn(worker, jobs)`` instead of local processes (None: processes)."""
-    global _rollout_map
-    _rollout_map = fn
+    global _rollout_map, _rollout_backend
+    _rollout_map, _rollout_backend = fn, backend if fn is not None else "processes"
+
+
+def rollout_backend() -> str:
+    """Where evaluation chunks run: ``processes`` or what the executor named (``ray``)."""
+    return _rollout_backend
 
 
 @dataclass

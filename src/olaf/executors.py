@@ -1,8 +1,8 @@
 """Where an experiment's jobs run: local processes (default) or a Ray cluster.
 
-An executor runs one phase of jobs (stages that do not depend on each other) and returns when
-all have finished. A failed job does not stop the others; after the phase the failures are
-raised together, and a rerun redoes only the jobs without a marker.
+An executor runs a plan's jobs, each as soon as the stages it needs have finished, and returns
+when all have. A failed job does not stop the others (only those that need it); at the end the
+failures are raised together, and a rerun redoes only the jobs without a marker.
 
 ``ray``: one Ray task per job, and inside each cell the evaluation rollouts fanned out as Ray
 tasks. On a multi-node cluster the results folder must be on storage every node sees.
@@ -11,7 +11,6 @@ tasks. On a multi-node cluster the results folder must be on storage every node 
 from __future__ import annotations
 
 import multiprocessing as mp
-import time
 import traceback
 from collections.abc import Callable
 from typing import Any
@@ -41,10 +40,6 @@ def _guarded(fn: Callable[..., dict[str, Any]], config: dict[str, Any], out: str
         return {"stage": job.label, "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}
 
 
-def _call(args: tuple) -> dict[str, Any]:
-    return _guarded(*args)
-
-
 def _line(result: dict[str, Any]) -> str:
     if "error" in result:
         return f"  failed   {result['stage']}: {result['error']}"
@@ -61,28 +56,52 @@ def _line(result: dict[str, Any]) -> str:
     return f"  {what} {result['stage']}{score} ({result.get('seconds', 0):.0f} s)"
 
 
-class _Phase:
-    """Progress and failures of one phase."""
+class _Scheduler:
+    """Starts each job once its dependencies have finished, at most ``slots`` at a time; a job
+    whose dependency failed is not started. Shows progress and raises the failures at the end."""
 
-    def __init__(self, jobs: list, progress: bool) -> None:
-        kinds = sorted({job.kind for job in jobs})
-        self.bar = tqdm(total=len(jobs), desc=f"{'/'.join(kinds)} jobs", unit="job", disable=not progress)
+    def __init__(self, jobs: list, slots: int, progress: bool) -> None:
+        self.jobs = list(jobs)
+        self.slots = slots
         self.progress = progress
+        self.finished: set[str] = set()
+        self.failed: set[str] = set()
         self.failures: list[dict[str, Any]] = []
-        self.start = time.time()
+        self.bar = tqdm(total=len(jobs), desc="jobs", unit="job", disable=not progress)
+
+    def ready(self, running: int) -> list:
+        """Jobs that may start now (removed from the waiting list)."""
+        out = []
+        for job in list(self.jobs):
+            if running + len(out) >= self.slots:
+                break
+            if any(d in self.failed for d in job.deps):
+                self.jobs.remove(job)
+                self.failed.add(job.label)
+                self.done({"stage": job.label, "error": "not started: a stage it needs failed", "traceback": ""})
+            elif all(d in self.finished for d in job.deps):
+                self.jobs.remove(job)
+                out.append(job)
+        return out
 
     def done(self, result: dict[str, Any]) -> None:
         if "error" in result:
+            self.failed.add(result["stage"])
             self.failures.append(result)
+        else:
+            self.finished.add(result["stage"])
         if self.progress:
             tqdm.write(_line(result))
         self.bar.update(1)
 
     def finish(self) -> None:
         self.bar.close()
+        if self.jobs:  # unreachable with a plan's dependencies; says so rather than hanging
+            raise OlafError(f"{len(self.jobs)} job(s) wait on stages outside the plan: {self.jobs[0].deps}")
         if self.failures:
             detail = "\n".join(f"- {f['stage']}: {f['error']}" for f in self.failures)
-            last = self.failures[0]["traceback"].strip().splitlines()[-3:]
+            trace = next((f["traceback"] for f in self.failures if f["traceback"]), "")
+            last = trace.strip().splitlines()[-3:]
             raise OlafError(f"{len(self.failures)} job(s) failed (finished ones are kept; rerun to retry):\n"
                             f"{detail}\nfirst failure's traceback ends:\n" + "\n".join(last))
 
@@ -104,24 +123,36 @@ class LocalExecutor:
         return None
 
     def run(self, fn: Callable, config: dict[str, Any], out: str, jobs: list, progress: bool = True) -> None:
-        if not jobs:
+        from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+        scheduler = _Scheduler(jobs, self.workers, progress)
+        if self.workers == 1:
+            while batch := scheduler.ready(0):
+                scheduler.done(_guarded(fn, config, out, batch[0], progress))
+            scheduler.finish()
             return
-        phase = _Phase(jobs, progress)
-        if self.workers == 1 or len(jobs) == 1:
-            for job in jobs:
-                phase.done(_guarded(fn, config, out, job, progress))
-        else:
-            pool = mp.get_context("spawn").Pool(min(self.workers, len(jobs)))
-            try:
-                for result in pool.imap_unordered(_call, [(fn, config, out, job, False) for job in jobs]):
-                    phase.done(result)
-            except BaseException:
-                pool.terminate()
-                raise
-            finally:
-                pool.close()
-                pool.join()
-        phase.finish()
+        pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("spawn"))
+        running: dict[Any, Any] = {}
+        try:
+            while True:
+                for job in scheduler.ready(len(running)):
+                    running[pool.submit(_guarded, fn, config, out, job, False)] = job
+                if not running:
+                    break
+                finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    job = running.pop(future)
+                    try:
+                        scheduler.done(future.result())
+                    except Exception as exc:  # noqa: BLE001 - a worker died (killed, out of memory)
+                        scheduler.done({"stage": job.label, "error": f"worker died: {exc!r}", "traceback": ""})
+        except BaseException:
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()  # Ctrl-C: do not leave orphaned workers running
+            raise
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        scheduler.finish()
 
 
 def _ray_setup() -> None:
@@ -133,7 +164,7 @@ def _ray_setup() -> None:
 
     remote = ray.remote(num_cpus=1)(_ray_rollouts)
     stages.EVAL_WORKERS = RAY_EVAL_CHUNKS
-    set_rollout_map(lambda worker, jobs: ray.get([remote.remote(worker, job) for job in jobs]))
+    set_rollout_map(lambda worker, jobs: ray.get([remote.remote(worker, job) for job in jobs]), backend="ray")
 
 
 def _ray_rollouts(worker: Callable[[tuple], Any], job: tuple) -> Any:
@@ -171,15 +202,22 @@ class RayExecutor:
             self.ray.shutdown()
 
     def run(self, fn: Callable, config: dict[str, Any], out: str, jobs: list, progress: bool = True) -> None:
-        if not jobs:
-            return
-        phase = _Phase(jobs, progress)
+        slots = int(self.ray.cluster_resources().get("CPU", self.workers))
+        scheduler = _Scheduler(jobs, slots, progress)
         remote = self.ray.remote(num_cpus=1)(_guarded)
-        pending = [remote.remote(fn, config, out, job, False, _ray_setup) for job in jobs]
-        while pending:
-            ready, pending = self.ray.wait(pending, num_returns=1)
-            phase.done(self.ray.get(ready[0]))
-        phase.finish()
+        running: dict[Any, Any] = {}
+        while True:
+            for job in scheduler.ready(len(running)):
+                running[remote.remote(fn, config, out, job, False, _ray_setup)] = job
+            if not running:
+                break
+            ready, _ = self.ray.wait(list(running), num_returns=1)
+            job = running.pop(ready[0])
+            try:
+                scheduler.done(self.ray.get(ready[0]))
+            except Exception as exc:  # noqa: BLE001 - the task's worker died
+                scheduler.done({"stage": job.label, "error": f"Ray task died: {exc!r}", "traceback": ""})
+        scheduler.finish()
 
 
 def make_executor(name: str, workers: int = 2, address: str | None = None) -> Any:

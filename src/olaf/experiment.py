@@ -185,13 +185,15 @@ def load_config(source: str, overrides: dict[str, Any] | None = None) -> Experim
 
 @dataclass(frozen=True)
 class Stage:
-    """One job of the plan; ``kind`` is pretrain, interact, relabel or cell."""
+    """One job of the plan; ``kind`` is pretrain, interact, relabel or cell; it may start once
+    the stages named in ``deps`` (labels) have finished."""
 
     kind: str
     task: str
     seed: int
     key: str  # the stage's name within its (task, seed) folder
     spec: dict[str, Any] = field(default_factory=dict, hash=False, compare=False)
+    deps: tuple[str, ...] = field(default=(), compare=False)
 
     @property
     def label(self) -> str:
@@ -218,27 +220,34 @@ def relabel_key(config: ExperimentConfig, method: MethodSpec) -> str | None:
     return f"{interaction_key(method)}__relabel_{'_'.join(parts)}"
 
 
-def plan(config: ExperimentConfig) -> list[list[Stage]]:
-    """The jobs in dependency order: pretrain, interact, relabel, cells (one list per phase)."""
-    phases: list[list[Stage]] = [[], [], [], []]
+def plan(config: ExperimentConfig) -> list[Stage]:
+    """Every job, in an order that respects dependencies: per (task, seed) a pretrain stage, the
+    interaction sets and relabelings its methods share, and one cell per method."""
+    stages: list[Stage] = []
     for task in config.tasks:
         for seed in config.seeds:
-            phases[0].append(Stage("pretrain", task, seed, "pretrain"))
+            pretrain = Stage("pretrain", task, seed, "pretrain")
             interacts: dict[str, Stage] = {}
             relabels: dict[str, Stage] = {}
+            cells = []
             for method in config.methods:
-                ikey = interaction_key(method)
-                interacts.setdefault(ikey, Stage("interact", task, seed, ikey,
-                                                 {"feedback": method.feedback, "intervene": method.intervene}))
-                rkey = relabel_key(config, method)
-                if rkey:
-                    relabels.setdefault(rkey, Stage("relabel", task, seed, rkey,
-                                                    {"interactions": ikey, **asdict(method.relabel)}))
-                phases[3].append(Stage("cell", task, seed, method.slug, {"method": asdict(method)}))
-            if config.rounds == 1:
-                phases[1] += interacts.values()
-                phases[2] += relabels.values()
-    return phases
+                deps = [pretrain.label]
+                if config.rounds == 1:  # multi-round cells collect their own data
+                    ikey = interaction_key(method)
+                    interact = interacts.setdefault(ikey, Stage(
+                        "interact", task, seed, ikey, {"feedback": method.feedback, "intervene": method.intervene},
+                        (pretrain.label,)))
+                    deps = [interact.label]
+                    rkey = relabel_key(config, method)
+                    if rkey:
+                        relabel = relabels.setdefault(rkey, Stage(
+                            "relabel", task, seed, rkey, {"interactions": ikey, **asdict(method.relabel)},
+                            (interact.label,)))
+                        deps = [relabel.label]
+                cells.append(Stage("cell", task, seed, method.slug, {"method": asdict(method)},
+                                   (pretrain.label, *deps)))
+            stages += [pretrain, *interacts.values(), *relabels.values(), *cells]
+    return stages
 
 
 def stage_dir(out: Path, stage: Stage) -> Path:
@@ -311,14 +320,14 @@ def run_experiment(config: ExperimentConfig, out: str | Path, executor: str = "l
     out.mkdir(parents=True, exist_ok=True)
     save_config(config, out, resume=True)
     start = time.time()
-    phases = plan(config)
-    total = sum(len(p) for p in phases)
+    jobs = plan(config)
     if progress:
-        cells = len(phases[3])
+        cells = sum(job.kind == "cell" for job in jobs)
         print(f"experiment {config.name}: {len(config.tasks)} task(s) x {len(config.methods)} method(s) x "
-              f"{len(config.seeds)} seed(s) = {cells} cells, {total} jobs, on {executor} ({workers} workers)")
-    with make_executor(executor, workers=workers, address=address) as pool:
-        for jobs in phases:
+              f"{len(config.seeds)} seed(s) = {cells} cells, {len(jobs)} jobs, on {executor} ({workers} workers)")
+    try:
+        with make_executor(executor, workers=workers, address=address) as pool:
             pool.run(run_stage, config.to_dict(), str(out), jobs, progress=progress)
-    results = write_report(config, out, wall_seconds=time.time() - start)
+    finally:  # tables of whatever has finished, also after a failure or Ctrl-C
+        results = write_report(config, out, wall_seconds=time.time() - start)
     return results

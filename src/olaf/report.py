@@ -15,17 +15,18 @@ from olaf.experiment import ExperimentConfig, plan, read_done, write_json
 
 def collect_results(config: ExperimentConfig, out: Path) -> dict[str, Any]:
     """Every finished stage's numbers, and per (task, method) the mean and std over seeds."""
-    phases = plan(config)
-    stages = [s for phase in phases for s in phase]
+    stages = plan(config)
     done = {s.label: read_done(out, s) for s in stages}
     missing = [label for label, d in done.items() if d is None]
-    cells = [done[s.label] for s in phases[3] if done[s.label] is not None]
-    pretrained = {(s.task, s.seed): done[s.label]["success_rate"] for s in phases[0] if done[s.label] is not None}
+    finished = [s for s in stages if done[s.label] is not None]
+    cells = [done[s.label] for s in finished if s.kind == "cell"]
+    pretrained = {(s.task, s.seed): done[s.label]["success_rate"] for s in finished if s.kind == "pretrain"}
     summary: dict[str, dict[str, Any]] = {}
     for task in config.tasks:
         rows = {"Pretrained policy": [pretrained[(task, seed)] for seed in config.seeds if (task, seed) in pretrained]}
         for method in config.methods:
-            rows[method.name] = [c["best_success_rate"] for c in cells if c["task"] == task and c["method"] == method.name]
+            rows[method.name] = [c["best_success_rate"] for c in cells
+                                 if c["task"] == task and c["method"] == method.name]
         summary[task] = {name: {"rates": rates, "mean": float(np.mean(rates)) if rates else None,
                                 "std": float(np.std(rates)) if rates else None} for name, rates in rows.items()}
     seconds: dict[str, float] = {}
@@ -33,7 +34,7 @@ def collect_results(config: ExperimentConfig, out: Path) -> dict[str, Any]:
         if done[s.label] is not None:
             seconds[s.kind] = seconds.get(s.kind, 0.0) + float(done[s.label].get("seconds", 0.0))
     stats = [done[s.label] | {"key": s.key, "task": s.task, "seed": s.seed}
-             for s in phases[1] + phases[2] if done[s.label] is not None]
+             for s in finished if s.kind in ("interact", "relabel")]
     return {"name": config.name, "description": config.description, "summary": summary, "cells": cells,
             "data": stats, "missing": missing, "compute_seconds": seconds}
 

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from olaf.errors import OlafError
+from olaf.evaluate import rollout_backend
 from olaf.experiment import ExperimentConfig, MethodSpec, RelabelSpec, Stage, relabel_key, stage_dir
 from olaf.policies.weighting import scheme_weights
 
@@ -166,6 +167,7 @@ def cell(config: ExperimentConfig, root: Path, stage: Stage, progress: bool) -> 
             "best_success_rate": metrics["best_success_rate"], "best_epoch": metrics["best_epoch"],
             "last_success_rate": metrics["last_success_rate"], "curve": curve, "rounds": rounds,
             "final_loss": float(np.round(metrics["epochs"][-1]["loss"], 4)),
+            "rollouts": f"{rollout_backend()} x{EVAL_WORKERS}",
             "data": _class_mix(data, method, pretrained)}
 
 

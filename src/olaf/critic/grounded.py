@@ -80,10 +80,15 @@ class KeywordReader:
 
 
 class OracleReader:
-    """The simulated user's privileged intent (what it meant, whatever it said)."""
+    """The simulated user's privileged intent (what it meant, whatever it said). As a critic it
+    knows the intent only when the correction is given (the no-feedback ablation gets no intent);
+    as the ``reference`` that critics are scored against, always."""
 
     name = "oracle"
     model_id = "oracle"
+
+    def __init__(self, reference: bool = False) -> None:
+        self.reference = reference
 
     def read(self, text: str, scene: Scene) -> tuple[Intent, dict]:  # pragma: no cover - needs the query
         raise OlafError("the oracle critic needs the simulated user's intent")
@@ -101,13 +106,14 @@ class GroundedCritic:
         self.ledger = Ledger()
 
     def _intent(self, query: Query) -> tuple[Intent, dict[str, Any]]:
+        reference = isinstance(self.reader, OracleReader) and self.reader.reference
+        if not query.correction.strip() and not reference:
+            return Intent(), {"source": "no feedback"}
         if isinstance(self.reader, OracleReader):
             if not query.privileged:
                 raise OlafError("the oracle critic needs the simulated user's intent; this stop has none "
                                 "(a person's correction?)")
             return intent_from_simulated(query.privileged), {"source": "simulated user's intent"}
-        if not query.correction.strip():
-            return Intent(), {"source": "no feedback"}
         key = cache_key({"reader": self.reader.model_id, "text": query.correction})
         hit = self.cache.get(key)
         if hit is not None:
@@ -138,5 +144,5 @@ class GroundedCritic:
 
 def oracle_decision(query: Query) -> Decision:
     """What the oracle chooses for a query (for critic-eval)."""
-    return GroundedCritic(OracleReader(), Proposal()).decide(query)
+    return GroundedCritic(OracleReader(reference=True), Proposal()).decide(query)
 

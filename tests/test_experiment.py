@@ -1,0 +1,187 @@
+"""The experiment runner: configs, the plan, a tiny grid end to end, resuming, Ray."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from olaf.errors import OlafError
+from olaf.experiment import PRESETS, load_config, plan, run_experiment
+
+
+def test_every_preset_loads() -> None:
+    for name in PRESETS:
+        config = load_config(name)
+        assert config.methods and config.tasks
+
+
+def test_table1_plan_shares_interactions_between_methods() -> None:
+    config = load_config("table1")
+    stages = plan(config)
+    pretrain, interact, relabel, cells = ([s for s in stages if s.kind == kind]
+                                          for kind in ("pretrain", "interact", "relabel", "cell"))
+    per_seed = len(config.tasks) * len(config.seeds)
+    assert len(pretrain) == per_seed
+    assert len(interact) == 2 * per_seed  # long and short feedback, shared by all methods
+    assert len(cells) == len(config.methods) * per_seed
+    keys = {s.key for s in relabel}
+    assert any("nofb" in k for k in keys) and any("oracle" in k for k in keys)
+    assert all(s.spec["interactions"] in {i.key for i in interact} for s in relabel)
+    # every dependency comes earlier in the plan, and a cell waits for its own data only
+    seen: set[str] = set()
+    for stage in stages:
+        assert set(stage.deps) <= seen, stage.label
+        seen.add(stage.label)
+    olaf_long = next(c for c in cells if c.key == "olaf-long-feedback" and c.seed == 1)
+    assert olaf_long.deps[-1].startswith("relabel can/seed1/interact_long__relabel_embedded")
+
+
+def test_a_failed_stage_holds_back_only_what_needs_it(tmp_path: Path) -> None:
+    from olaf.executors import LocalExecutor
+    from olaf.experiment import Stage
+
+    ran: list[str] = []
+
+    def fake(config: dict, out: str, job: Stage, progress: bool) -> dict:
+        ran.append(job.key)
+        if job.key == "bad":
+            raise RuntimeError("boom")
+        return {"stage": job.label}
+
+    a = Stage("pretrain", "can", 0, "bad")
+    b = Stage("cell", "can", 0, "needs-bad", deps=(a.label,))
+    c = Stage("pretrain", "can", 1, "fine")
+    d = Stage("cell", "can", 1, "needs-fine", deps=(c.label,))
+    with pytest.raises(OlafError, match=r"(?s)2 job\(s\) failed.*bad: RuntimeError: boom.*needs-bad: not started"):
+        LocalExecutor(workers=1).run(fake, {}, str(tmp_path), [a, b, c, d], progress=False)
+    assert ran == ["bad", "fine", "needs-fine"]
+
+
+def test_config_errors_name_the_problem(tmp_path: Path) -> None:
+    with pytest.raises(OlafError, match="not a preset"):
+        load_config(str(tmp_path / "missing.json"))
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(OlafError, match="not valid JSON"):
+        load_config(str(bad))
+    with pytest.raises(OlafError, match="unknown ExperimentConfig keys.*'sedes'"):
+        load_config("tiny", {"sedes": [1]})
+    with pytest.raises(OlafError, match="unknown task 'cann'"):
+        load_config("tiny", {"tasks": ["cann"]})
+    with pytest.raises(OlafError, match="llm-gives.*needs an LLM.*openai"):
+        load_config("table4", {"critic": "embedded"})
+    with pytest.raises(OlafError, match="method names must be distinct"):
+        load_config("tiny", {"methods": [{"name": "A"}, {"name": "a"}]})
+    with pytest.raises(OlafError, match="unknown weighting scheme 'sirus'"):
+        load_config("tiny", {"methods": [{"name": "A", "scheme": "sirus"}]})
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    out = tmp_path_factory.mktemp("experiment") / "tiny"
+    results = run_experiment(load_config("tiny"), out, workers=2, progress=False)
+    return out, results
+
+
+def test_tiny_grid_runs_end_to_end_and_writes_its_tables(tiny_run: tuple[Path, dict]) -> None:
+    out, results = tiny_run
+    assert not results["missing"]
+    config = json.loads((out / "config.json").read_text())
+    assert config["name"] == "tiny"
+    table = (out / "results.md").read_text()
+    for row in ("| Pretrained policy |", "| BC (self-imitation) |", "| OLAF (long feedback) |"):
+        assert row in table
+    assert (out / "curves_can.png").read_bytes()[:4] == b"\x89PNG"
+    cells = {c["method"]: c for c in results["cells"]}
+    assert set(cells) == {"BC (self-imitation)", "OLAF (long feedback)"}
+    for cell in cells.values():
+        assert [p[0] for p in cell["curve"]] == [1, 2]  # evaluated every epoch
+        assert 0.0 <= cell["best_success_rate"] <= 1.0
+        assert cell["rollouts"] == "processes x1"
+    # both methods train on the same demos + interactions; OLAF's pre-intervention steps relabeled
+    assert cells["BC (self-imitation)"]["data"] == cells["OLAF (long feedback)"]["data"]
+    relabeled = next(d for d in results["data"] if "relabel" in d["key"])
+    assert relabeled["relabeled_steps"] > 0 and relabeled["failed_stops"] == 0
+    marker = out / "can" / "seed0" / "olaf-long-feedback.done.json"
+    assert json.loads(marker.read_text())["best_epoch"] in (1, 2)
+
+
+def test_rerun_skips_finished_jobs_and_refuses_another_config(tiny_run: tuple[Path, dict]) -> None:
+    out, results = tiny_run
+    markers = sorted(out.rglob("*.done.json"))
+    stamps = {p: p.stat().st_mtime_ns for p in markers}
+    start = time.time()
+    again = run_experiment(load_config("tiny"), out, workers=1, progress=False)
+    assert time.time() - start < 30
+    assert {p: p.stat().st_mtime_ns for p in markers} == stamps  # nothing recomputed
+    assert again["summary"] == results["summary"]
+    with pytest.raises(OlafError, match="different experiment.*interactions"):
+        run_experiment(load_config("tiny", {"interactions": 4}), out, progress=False)
+
+
+def _olaf(*args: str) -> list[str]:
+    return [sys.executable, "-m", "olaf.cli", *args]
+
+
+@pytest.mark.slow
+def test_killed_run_continues_where_it_stopped(tmp_path: Path) -> None:
+    out = tmp_path / "killed"
+    cmd = _olaf("experiment", "tiny", "--out", str(out), "--workers", "1")
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    pretrain_marker = out / "can" / "seed0" / "pretrain.done.json"
+    deadline = time.time() + 300
+    while not pretrain_marker.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    assert pretrain_marker.exists(), "the pretrain stage never finished"
+    os.killpg(proc.pid, signal.SIGKILL)  # no chance to clean up
+    proc.wait()
+    stamp = pretrain_marker.stat().st_mtime_ns
+    assert not (out / "results.json").exists()
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert pretrain_marker.stat().st_mtime_ns == stamp  # the finished stage was not redone
+    results = json.loads((out / "results.json").read_text())
+    assert not results["missing"] and len(results["cells"]) == 2
+
+
+@pytest.mark.slow
+def test_tiny_grid_on_a_local_ray_instance(tmp_path: Path) -> None:
+    pytest.importorskip("ray")
+    out = tmp_path / "ray"
+    results = run_experiment(load_config("tiny", {"retrain": {"epochs": 1, "steps_per_epoch": 5, "eval_every": 1,
+                                                              "eval_n": 4}}),
+                             out, executor="ray", workers=2, progress=False)
+    assert not results["missing"] and len(results["cells"]) == 2
+    assert "| OLAF (long feedback) |" in (out / "results.md").read_text()
+    # each cell ran as a Ray task, and its evaluation's rollouts as Ray tasks too
+    assert all(c["rollouts"] == "ray x4" for c in results["cells"])
+
+
+def test_cli_names_a_bad_config_in_one_line(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    from olaf.cli import main
+
+    assert main(["experiment", "table9", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("olaf experiment: error: table9: no such config file") and "Traceback" not in err
+    assert main(["experiment", "tiny", "--out", str(tmp_path / "x"), "--seeds", "0,0"]) == 2
+    assert "seeds must be distinct" in capsys.readouterr().err
+    assert main(["report", str(tmp_path)]) == 2
+    assert "not an experiment folder" in capsys.readouterr().err
+
+
+def test_report_rewrites_tables_from_a_finished_folder(tiny_run: tuple[Path, dict],
+                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    from olaf.cli import main
+
+    out, _ = tiny_run
+    (out / "results.md").unlink()
+    assert main(["report", str(out)]) == 0
+    assert "| OLAF (long feedback) |" in capsys.readouterr().out
+    assert (out / "results.md").exists()
