@@ -196,8 +196,12 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         overrides["critic_options"] = _critic_options(args.option)
     config = load_config(args.config, overrides)
     out = Path(args.out or Path("runs") / slug(Path(args.config).stem))
-    results = run_experiment(config, out, executor=args.executor, workers=args.workers, address=args.address,
-                             overwrite=args.overwrite)
+    try:
+        results = run_experiment(config, out, executor=args.executor, workers=args.workers, address=args.address,
+                                 overwrite=args.overwrite)
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: finished stages are kept in {out}; run the same command to continue", file=sys.stderr)
+        return 130
     print()
     print((out / "results.md").read_text())
     print(f"results in {out}/: results.md, results.json, " + ", ".join(Path(p).name for p in results["plots"]))
