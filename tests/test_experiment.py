@@ -185,3 +185,25 @@ def test_report_rewrites_tables_from_a_finished_folder(tiny_run: tuple[Path, dic
     assert main(["report", str(out)]) == 0
     assert "| OLAF (long feedback) |" in capsys.readouterr().out
     assert (out / "results.md").exists()
+
+
+@pytest.mark.slow
+def test_multi_round_olaf_collects_again_with_the_updated_policy(tmp_path: Path) -> None:
+    config = load_config("tiny", {"rounds": 2, "methods": [{"name": "OLAF", "scheme": "olaf", "relabel": {}}]})
+    assert [s.kind for s in plan(config)] == ["pretrain", "cell"]  # each cell collects its own data
+    out = tmp_path / "rounds"
+    results = run_experiment(config, out, workers=1, progress=False)
+    (cell,) = results["cells"]
+    assert [r["round"] for r in cell["rounds"]] == [1, 2]
+    assert [p[0] for p in cell["curve"]] == [1, 2, 3, 4]  # round 2's epochs follow round 1's
+    folder = out / "can" / "seed0" / "olaf"
+    for r in (1, 2):
+        assert json.loads((folder / f"round{r}" / "relabeled.done.json").read_text())["relabeled_steps"] > 0
+    # round 2 collected with round 1's best checkpoint and trained on demos + both rounds' data
+    attrs = json.loads((folder / "round2" / "train" / "config.json").read_text())
+    assert attrs["data"][1:] == [str(folder / "round1" / "relabeled.hdf5"), str(folder / "round2" / "relabeled.hdf5")]
+    from olaf.data.hdf5 import decode_attr, open_dataset
+
+    with open_dataset(folder / "round2" / "interactions.hdf5") as f:
+        policy = decode_attr(f["data"].attrs["olaf_interact"])["policy"]
+    assert policy.startswith(str(folder / "round1" / "train" / "epoch_"))
