@@ -11,6 +11,7 @@ import numpy as np
 from olaf.errors import OlafError
 from olaf.evaluate import mean_std
 from olaf.experiment import ExperimentConfig, plan, read_done, write_json
+from olaf.files import atomic_write
 
 
 def collect_results(config: ExperimentConfig, out: Path) -> dict[str, Any]:
@@ -92,14 +93,17 @@ def plot_curves(config: ExperimentConfig, results: dict[str, Any], out: Path) ->
         raise OlafError("plots need matplotlib (a core dependency of olaf); reinstall olaf") from None
     paths = []
     for task in config.tasks:
-        fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
-        pretrained = results["summary"][task]["Pretrained policy"]
+        fig, (ax, bars) = plt.subplots(1, 2, figsize=(11, 4.2), dpi=120, gridspec_kw={"width_ratios": [3, 2]})
+        summary = results["summary"][task]
+        pretrained = summary["Pretrained policy"]
         if pretrained["rates"]:
             ax.axhline(100 * pretrained["mean"], color="gray", linestyle="--", label="Pretrained policy")
+        names = ["Pretrained policy"]
         for method in config.methods:
             curves = [c["curve"] for c in results["cells"] if c["task"] == task and c["method"] == method.name]
             if not curves:
                 continue
+            names.append(method.name)
             length = min(len(c) for c in curves)
             epochs = np.array([p[0] for p in curves[0][:length]])
             rates = 100 * np.array([[p[1] for p in c[:length]] for c in curves])
@@ -109,9 +113,21 @@ def plot_curves(config: ExperimentConfig, results: dict[str, Any], out: Path) ->
         ax.set_xlabel("epoch")
         ax.set_ylabel("success rate (%)")
         ax.set_ylim(0, 100)
-        ax.set_title(f"{config.name}: {task}")
+        ax.set_title(f"{task}: success during retraining (mean ± std over seeds)", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="best")
+        for i, name in enumerate(names):  # the table: best over checkpoints, one dot per seed
+            rates = 100 * np.array(summary[name]["rates"])
+            if len(rates):
+                bars.bar(i, rates.mean(), yerr=rates.std(), color="lightgray" if i == 0 else f"C{i - 1}",
+                         capsize=3, alpha=0.8)
+                bars.scatter(np.full(len(rates), i), rates, color="black", s=8, zorder=3)
+        bars.set_xticks(range(len(names)), [n.replace(" (", "\n(") for n in names], fontsize=6, rotation=45,
+                        ha="right")
+        bars.set_ylim(0, 100)
+        bars.set_title("best success over checkpoints", fontsize=9)
+        bars.grid(alpha=0.3, axis="y")
+        fig.suptitle(config.name, fontsize=10)
         fig.tight_layout()
         path = out / f"curves_{task}.png"
         fig.savefig(path)
@@ -125,7 +141,8 @@ def write_report(config: ExperimentConfig, out: Path, wall_seconds: float = 0.0)
     results["wall_seconds"] = wall_seconds
     results["plots"] = [str(p) for p in plot_curves(config, results, out)]
     write_json(out / "results.json", results)
-    (out / "results.md").write_text(markdown(config, results))
+    with atomic_write(out / "results.md") as tmp:
+        tmp.write_text(markdown(config, results))
     return results
 
 

@@ -163,3 +163,18 @@ def test_tiny_image_policy_trains_and_acts(tmp_path: Path) -> None:
     loaded, _ = load_policy(tmp_path / "img.pt")
     torch.testing.assert_close(loaded.act(obs, torch.Generator().manual_seed(0)),
                                policy.act(obs, torch.Generator().manual_seed(0)))
+
+
+def test_init_fine_tunes_a_checkpoint(can_demos: Path, can_policy: Path, tmp_path: Path) -> None:
+    """--init starts from the checkpoint's weights (one Adam step moves them by about lr), and
+    refuses a checkpoint of another architecture."""
+    start, _ = load_policy(can_policy)
+    config = TrainConfig(data=[str(can_demos)], policy="mlp-gmm", epochs=1, steps_per_epoch=1, init=str(can_policy))
+    train(config, tmp_path / "tuned", progress=False)
+    tuned, _ = load_policy(tmp_path / "tuned")
+    drift = max(float((a - b).abs().max()) for a, b in zip(start.state_dict().values(), tuned.state_dict().values()))
+    assert 0 < drift < 5 * start.config.lr
+    wrong = TrainConfig(data=[str(can_demos)], policy="transformer-gmm", epochs=1, steps_per_epoch=1,
+                        init=str(can_policy))
+    with pytest.raises(OlafError, match="is a mlp-gmm policy; this run trains transformer-gmm"):
+        train(wrong, tmp_path / "wrong", progress=False)
