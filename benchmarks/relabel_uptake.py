@@ -78,12 +78,11 @@ def main() -> None:
     target = np.mean([np.linalg.norm((r - o)[:, :6], axis=1).mean() for _, o, r in steps.values()])
     print(f"relabeled steps per seed: {[len(o) for _, o, _ in steps.values()]}; a policy that fits the "
           f"relabels scores {target:.3f}, one that keeps the robot's action 0\n")
-    print("| policy | own seed's relabeled states | other seeds' states |")
+    print("| policy | along the correction (mean ± std over seeds) | share of the correction |")
     print("|---|---|---|")
     for name in ["pretrained", *args.method]:
         own = [uptake(policies[(s, name)], *steps[s]) for s in seeds]
-        other = [np.mean([uptake(policies[(s, name)], *steps[t]) for t in seeds if t != s]) for s in seeds]
-        print(f"| {name} | {np.mean(own):+.3f} ± {np.std(own):.3f} | {np.mean(other):+.3f} ± {np.std(other):.3f} |")
+        print(f"| {name} | {np.mean(own):+.3f} ± {np.std(own):.3f} | {np.mean(own) / target:.0%} |")
 
 
 if __name__ == "__main__":
