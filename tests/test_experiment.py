@@ -99,6 +99,10 @@ def test_tiny_grid_runs_end_to_end_and_writes_its_tables(tiny_run: tuple[Path, d
     for row in ("| Pretrained policy |", "| BC (self-imitation) |", "| OLAF (long feedback) |"):
         assert row in table
     assert (out / "curves_can.png").read_bytes()[:4] == b"\x89PNG"
+    paired = table.split("Paired by seed")[1].split("Per seed")[0]
+    cells = {c["method"]: c["best_success_rate"] for c in results["cells"]}
+    gap = 100 * (cells["OLAF (long feedback)"] - cells["BC (self-imitation)"])
+    assert f"| OLAF (long feedback) | {gap:+.1f} ± 0.0 (1 seeds) |" in paired
     cells = {c["method"]: c for c in results["cells"]}
     assert set(cells) == {"BC (self-imitation)", "OLAF (long feedback)"}
     for cell in cells.values():

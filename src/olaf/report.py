@@ -40,6 +40,13 @@ def collect_results(config: ExperimentConfig, out: Path) -> dict[str, Any]:
             "data": stats, "missing": missing, "compute_seconds": seconds}
 
 
+def paired_differences(results: dict[str, Any], task: str, method: str, base: str) -> np.ndarray:
+    """``method``'s best success minus ``base``'s, in points, for each seed both have finished."""
+    rates = {(c["method"], c["seed"]): c["best_success_rate"] for c in results["cells"] if c["task"] == task}
+    return 100 * np.array([rate - rates[(base, seed)] for (name, seed), rate in rates.items()
+                           if name == method and (base, seed) in rates])
+
+
 def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
     tasks = config.tasks
     lines = [f"# {config.name}", ""]
@@ -61,6 +68,16 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
             text = mean_std(entry["rates"]) if n else "-"
             row.append(text + (f" ({n}/{len(config.seeds)} seeds)" if 0 < n < len(config.seeds) else ""))
         lines.append(f"| {name} | " + " | ".join(row) + " |")
+    base = config.methods[0].name
+    lines += ["", f"Paired by seed (each seed's methods share its pretrained policy and interactions): "
+              f"difference from {base}, in points, mean ± std over seeds.", "",
+              "| Method | " + " | ".join(t.capitalize() for t in tasks) + " |", "|---|" + "---|" * len(tasks)]
+    for method in config.methods[1:]:
+        row = []
+        for task in tasks:
+            diffs = paired_differences(results, task, method.name, base)
+            row.append(f"{diffs.mean():+.1f} ± {diffs.std():.1f} ({len(diffs)} seeds)" if len(diffs) else "-")
+        lines.append(f"| {method.name} | " + " | ".join(row) + " |")
     lines += ["", "Per seed (best success, best epoch; training data: samples and share of batches per class):", "",
               "| Task | Method | Seed | Best | Epoch | Last | Data |", "|---|---|---|---|---|---|---|"]
     for cell in sorted(results["cells"], key=lambda c: (tasks.index(c["task"]), names.index(c["method"]), c["seed"])):
