@@ -146,7 +146,8 @@ def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite:
         raise OlafError(f"{out} already holds a run; pass --resume to continue it or --overwrite to replace it")
     if resume and last.exists():
         saved = TrainConfig.from_dict(json.loads((out / "config.json").read_text()))
-        if asdict(saved) != asdict(config):
+        neutral = ("eval_workers", "threads")  # how fast, not what: a resume may change them
+        if {**asdict(saved), **{k: 0 for k in neutral}} != {**asdict(config), **{k: 0 for k in neutral}}:
             raise OlafError(f"{out}/config.json differs from this run's config; resume with the same arguments")
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(config.threads)

@@ -178,3 +178,13 @@ def test_init_fine_tunes_a_checkpoint(can_demos: Path, can_policy: Path, tmp_pat
                         init=str(can_policy))
     with pytest.raises(OlafError, match="is a mlp-gmm policy; this run trains transformer-gmm"):
         train(wrong, tmp_path / "wrong", progress=False)
+
+
+def test_resume_may_change_speed_settings_but_not_the_run(can_demos: Path, tmp_path: Path) -> None:
+    config = TrainConfig(data=[str(can_demos)], policy="mlp-gmm", epochs=1, steps_per_epoch=2)
+    train(config, tmp_path / "run", progress=False)
+    faster = TrainConfig(data=[str(can_demos)], policy="mlp-gmm", epochs=2, steps_per_epoch=2, eval_workers=4)
+    with pytest.raises(OlafError, match="differs from this run's config"):
+        train(faster, tmp_path / "run", resume=True, progress=False)  # epochs differ
+    config.eval_workers, config.threads = 4, 2
+    train(config, tmp_path / "run", resume=True, progress=False)  # only eval_workers/threads differ
