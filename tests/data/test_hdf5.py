@@ -165,6 +165,8 @@ def _collect_process(out: Path, n: int) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, "-m", "olaf.cli", "collect-demos", "--task", "can", "--n", str(n), "--out", str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        # a run started in the background by a non-interactive shell inherits SIGINT ignored
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
 
 
@@ -206,9 +208,11 @@ def test_interrupts_wait_for_the_write_to_finish() -> None:
     from olaf.data.hdf5 import _signals_deferred
 
     finished = False
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)  # even if started with SIGINT ignored
     with pytest.raises(KeyboardInterrupt):
         with _signals_deferred():
             os.kill(os.getpid(), signal.SIGINT)
             time.sleep(0.05)
             finished = True
+    signal.signal(signal.SIGINT, previous)
     assert finished
