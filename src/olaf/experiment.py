@@ -274,17 +274,17 @@ def write_json(path: Path, data: Any) -> None:
         tmp.write_text(json.dumps(data, indent=2, default=str))
 
 
-def save_config(config: ExperimentConfig, out: Path, resume: bool) -> None:
-    """Write ``config.json``; an existing folder must hold the same config (or be replaced)."""
+def save_config(config: ExperimentConfig, out: Path) -> None:
+    """Write ``config.json``; a folder that has one must hold the same config (else start over elsewhere)."""
     path = out / "config.json"
-    if path.exists() and resume:
+    current = json.loads(json.dumps(config.to_dict()))  # as JSON reads it back (tuples become lists)
+    if path.exists():
         saved = json.loads(path.read_text())
-        if saved != json.loads(json.dumps(config.to_dict())):
-            changed = sorted(k for k in set(saved) | set(config.to_dict())
-                             if saved.get(k) != json.loads(json.dumps(config.to_dict())).get(k))
+        if saved != current:
+            changed = sorted(k for k in set(saved) | set(current) if saved.get(k) != current.get(k))
             raise OlafError(f"{path} holds a different experiment (keys {changed} differ); use another --out "
                             "or pass --overwrite to start over")
-    write_json(path, config.to_dict())
+    write_json(path, current)
 
 
 # ---------------------------------------------------------------- running one stage
@@ -318,7 +318,7 @@ def run_experiment(config: ExperimentConfig, out: str | Path, executor: str = "l
     if overwrite and out.exists():
         shutil.rmtree(out)
     out.mkdir(parents=True, exist_ok=True)
-    save_config(config, out, resume=True)
+    save_config(config, out)
     start = time.time()
     jobs = plan(config)
     if progress:
