@@ -14,8 +14,16 @@ import numpy as np
 
 from olaf.errors import OlafError
 from olaf.evaluate import rollout_backend
-from olaf.experiment import ExperimentConfig, MethodSpec, RelabelSpec, Stage, relabel_key, stage_dir
-from olaf.policies.weighting import scheme_weights
+from olaf.experiment import (
+    ExperimentConfig,
+    MethodSpec,
+    RelabelSpec,
+    Stage,
+    interaction_key,
+    relabel_key,
+    stage_dir,
+    write_json,
+)
 
 EVAL_WORKERS = 1  # rollout chunks per evaluation inside a cell; executors may raise it (Ray fans them out)
 
@@ -94,23 +102,6 @@ def relabel(config: ExperimentConfig, root: Path, stage: Stage, progress: bool) 
                         folder / f"{stage.key}.hdf5", progress)
 
 
-def _class_mix(data_paths: list[str], method: MethodSpec, policy: Path) -> dict[str, Any]:
-    """How many samples of each class the method trains on, and the share of batches each gets."""
-    from olaf.data.sequence import SequenceDataset
-    from olaf.policies.checkpoint import load_policy
-
-    net, _ = load_policy(policy)
-    data = SequenceDataset(data_paths, net.config.obs_keys, 1)
-    weights = scheme_weights(method.scheme, data.labels, data.status, **method.scheme_options)
-    names = {-1: "demo", 0: "robot", 1: "intervention", -10: "pre-intervention"}
-    mix = {}
-    for label, name in names.items():
-        mask = data.labels == label
-        if mask.any():
-            mix[name] = {"samples": int(mask.sum()), "share": round(float(weights[mask].sum() / weights.sum()), 4)}
-    return mix
-
-
 def _train(config: ExperimentConfig, task: str, seed: int, method: MethodSpec, data: list[str],
            out: Path, init: Path | None, progress: bool) -> dict[str, Any]:
     from olaf.pretrain import pretrain_defaults
@@ -127,8 +118,6 @@ def _train(config: ExperimentConfig, task: str, seed: int, method: MethodSpec, d
 
 
 def _method_data(config: ExperimentConfig, root: Path, stage: Stage, method: MethodSpec) -> str:
-    from olaf.experiment import interaction_key
-
     folder = stage_dir(root, stage)
     key = relabel_key(config, method) or interaction_key(method)
     return str(folder / f"{key}.hdf5")
@@ -168,17 +157,13 @@ def cell(config: ExperimentConfig, root: Path, stage: Stage, progress: bool) -> 
             "last_success_rate": metrics["last_success_rate"], "curve": curve, "rounds": rounds,
             "final_loss": float(np.round(metrics["epochs"][-1]["loss"], 4)),
             "rollouts": f"{rollout_backend()} x{EVAL_WORKERS}",
-            "data": _class_mix(data, method, pretrained)}
+            "data": metrics["data"]}
 
 
 def _round(config: ExperimentConfig, root: Path, stage: Stage, method: MethodSpec, folder: Path, r: int,
            data: list[str], policy: Path, init: Path | None, progress: bool):
     """One round of multi-round OLAF: interactions with the latest policy, relabeling, retraining on
     demos + every round's data. Each step keeps a marker in the round's folder."""
-    import json
-
-    from olaf.experiment import write_json
-
     folder.mkdir(parents=True, exist_ok=True)
     interactions = folder / "interactions.hdf5"
     if not (folder / "interactions.done.json").exists():
@@ -195,5 +180,5 @@ def _round(config: ExperimentConfig, root: Path, stage: Stage, method: MethodSpe
     metrics = _train(config, stage.task, stage.seed, method, data, folder / "train", init, progress)
     best = folder / "train" / f"epoch_{metrics['best_epoch']}.pt"
     if not best.exists():
-        raise OlafError(f"{best} is missing: {json.dumps(metrics.get('evals'))}")
+        raise OlafError(f"{best} is missing (evaluations: {metrics.get('evals')})")
     return metrics, data, best

@@ -27,7 +27,7 @@ from olaf.files import atomic_write
 from olaf.policies import POLICY_CONFIGS
 from olaf.policies.base import BCPolicy, Normalization
 from olaf.policies.checkpoint import build_policy, load_policy, read_checkpoint, save_checkpoint
-from olaf.policies.weighting import check_scheme, scheme_weights
+from olaf.policies.weighting import check_scheme, class_mix, scheme_weights
 
 WEIGHTINGS = ("sampling", "loss")
 
@@ -175,6 +175,7 @@ def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite:
         optimizer.load_state_dict(payload["train_state"]["optimizer"])
         metrics = payload["train_state"]["metrics"]
         start_epoch = payload["train_state"]["epoch"] + 1
+    metrics["data"] = class_mix(data.labels, data.weights)  # what the run trains on, per class
     _write_json(out / "config.json", asdict(config))
     assert data.task is not None and data.env_args is not None
     n_params = sum(p.numel() for p in policy.parameters())

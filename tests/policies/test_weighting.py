@@ -98,3 +98,12 @@ def test_training_never_samples_what_a_scheme_drops(can_demos: Path, can_interac
     weights = scheme_weights("hg-dagger", data.labels, data.status)
     drawn = sample_indices(weights, 2000, "sampling", torch.Generator().manual_seed(0))
     assert np.all(data.labels[drawn] == -1)  # no interventions in verbal-only data: demos only
+
+
+def test_class_mix_counts_samples_and_their_share_of_batches() -> None:
+    from olaf.policies.weighting import class_mix
+
+    mix = class_mix(LABELS, scheme_weights("hg-dagger", LABELS, STATUS))
+    assert mix["demo"] == {"samples": 4, "share": pytest.approx(4 / 6, abs=1e-4)}
+    assert mix["robot"] == {"samples": 6, "share": 0.0}
+    assert mix["intervention"]["share"] == pytest.approx(2 / 6, abs=1e-4)

@@ -88,6 +88,16 @@ SCHEMES: dict[str, Callable[..., np.ndarray]] = {
 }
 
 
+CLASS_NAMES = {DEMO: "demo", ROBOT: "robot", INTV: "intervention", PRE: "pre-intervention"}
+
+
+def class_mix(labels: np.ndarray, weights: np.ndarray) -> dict[str, dict[str, float]]:
+    """Per class present: how many samples, and the share of drawn samples its weights give it."""
+    total = float(weights.sum())
+    return {name: {"samples": int(mask.sum()), "share": round(float(weights[mask].sum()) / total, 4)}
+            for label, name in CLASS_NAMES.items() if (mask := labels == label).any()}
+
+
 def check_scheme(name: str) -> str:
     if name not in SCHEMES:
         raise OlafError(f"unknown weighting scheme {name!r}; known: {', '.join(SCHEMES)}")
