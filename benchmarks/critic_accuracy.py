@@ -19,7 +19,7 @@ import json
 import time
 from pathlib import Path
 
-from olaf.critic.evaluate import evaluate_critic, load_queries, markdown
+from olaf.critic.accuracy import evaluate_critic, load_queries, markdown
 from olaf.interact import InteractConfig, interact
 from olaf.pretrain import pretrain
 
@@ -30,7 +30,7 @@ def heldout(readers: list[str]) -> None:
     import numpy as np
 
     from olaf.critic.grounded import KeywordReader
-    from olaf.critic.intent import Scene
+    from olaf.critic.scene import Scene
 
     rows = json.loads(HELDOUT.read_text())
     scene = Scene(robot_pos=np.zeros(3), robot_yaw=0.0)

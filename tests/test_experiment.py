@@ -13,7 +13,9 @@ from pathlib import Path
 import pytest
 
 from olaf.errors import OlafError
-from olaf.experiment import PRESETS, load_config, plan, run_experiment
+from olaf.experiments.config import PRESETS, load_config
+from olaf.experiments.plan import plan
+from olaf.experiments.runner import run_experiment
 
 
 def test_every_preset_loads() -> None:
@@ -33,7 +35,7 @@ def test_table1_plan_shares_interactions_between_methods() -> None:
     assert len(cells) == len(config.methods) * per_seed
     keys = {s.key for s in relabel}
     assert any("nofb" in k for k in keys) and any("oracle" in k for k in keys)
-    assert all(s.spec["interactions"] in {i.key for i in interact} for s in relabel)
+    assert all(s.job.interactions in {i.key for i in interact} for s in relabel)
     # every dependency comes earlier in the plan, and a cell waits for its own data only
     seen: set[str] = set()
     for stage in stages:
@@ -44,12 +46,12 @@ def test_table1_plan_shares_interactions_between_methods() -> None:
 
 
 def test_a_failed_stage_holds_back_only_what_needs_it(tmp_path: Path) -> None:
-    from olaf.executors import LocalExecutor
-    from olaf.experiment import Stage
+    from olaf.experiments.executors import LocalExecutor
+    from olaf.experiments.plan import Stage
 
     ran: list[str] = []
 
-    def fake(config: dict, out: str, job: Stage, progress: bool) -> dict:
+    def fake(config: dict, out: str, job: Stage, progress: bool, rollouts) -> dict:
         ran.append(job.key)
         if job.key == "bad":
             raise RuntimeError("boom")

@@ -2,8 +2,7 @@ from __future__ import annotations
 
 import pytest
 
-from olaf.envs import TASKS
-from olaf.pretrain import pretrain_defaults
+from olaf.envs import TASKS, pretrain_defaults
 
 
 @pytest.mark.parametrize("task", TASKS.names())

@@ -26,7 +26,7 @@ def _stops(path: Path) -> int:
 def test_relabel_changes_exactly_the_k_steps_before_each_stop(can_interactions: Path, tmp_path: Path) -> None:
     assert _stops(can_interactions) >= 1, "the tiny policy should make the simulated user stop it"
     out = tmp_path / "relabeled.hdf5"
-    summary = relabel(can_interactions, out, RelabelConfig(critic="keyword", cache_dir=None), progress=False)
+    summary = relabel(can_interactions, out, RelabelConfig(critic="keyword"), progress=False, cache_dir=None)
     check_dataset(out)
     assert summary.stops == _stops(can_interactions) and summary.failed_stops == 0
     before = dict(iter_episodes(can_interactions))
@@ -57,8 +57,8 @@ def test_relabel_changes_exactly_the_k_steps_before_each_stop(can_interactions: 
 
 def test_full_mode_asks_once_per_step_and_no_feedback_drops_the_text(can_interactions: Path, tmp_path: Path) -> None:
     out = tmp_path / "full.hdf5"
-    summary = relabel(can_interactions, out, RelabelConfig(critic="keyword", mode="full", feedback=False,
-                                                           cache_dir=None), progress=False)
+    summary = relabel(can_interactions, out, RelabelConfig(critic="keyword", mode="full", feedback=False),
+                      progress=False, cache_dir=None)
     assert summary.ledger.queries == summary.relabeled_steps > summary.stops
     log = [json.loads(line) for line in audit_path(out).read_text().splitlines()]
     assert len(log) == summary.relabeled_steps and all(r["correction"] == "" for r in log)
@@ -69,7 +69,7 @@ def test_failed_relabels_keep_their_actions_and_are_counted(can_interactions: Pa
     out = tmp_path / "failed.hdf5"
     with FakeOpenAI(default="I cannot decide.") as server:
         critic = LLMCritic(OpenAIBackend(base_url=server.url, model="m", backoff=0.01), Proposal())
-        summary = relabel(can_interactions, out, RelabelConfig(critic="openai", cache_dir=None), progress=False,
+        summary = relabel(can_interactions, out, RelabelConfig(critic="openai"), progress=False, cache_dir=None,
                           critic=critic)
     assert summary.failed_stops == summary.stops and summary.relabeled_steps == 0
     assert summary.ledger.failures == summary.stops
@@ -82,9 +82,9 @@ def test_failed_relabels_keep_their_actions_and_are_counted(can_interactions: Pa
 
 
 def test_the_cache_makes_a_rerun_cost_no_calls(can_interactions: Path, tmp_path: Path) -> None:
-    config = RelabelConfig(critic="keyword", cache_dir=str(tmp_path / "cache"))
-    first = relabel(can_interactions, tmp_path / "a.hdf5", config, progress=False)
-    second = relabel(can_interactions, tmp_path / "b.hdf5", config, progress=False)
+    config, cache = RelabelConfig(critic="keyword"), tmp_path / "cache"
+    first = relabel(can_interactions, tmp_path / "a.hdf5", config, progress=False, cache_dir=cache)
+    second = relabel(can_interactions, tmp_path / "b.hdf5", config, progress=False, cache_dir=cache)
     assert first.ledger.calls >= 1 and first.ledger.calls + first.ledger.cache_hits == first.stops
     assert second.ledger.calls == 0 and second.ledger.cache_hits == first.stops
 
@@ -111,6 +111,53 @@ def test_relabel_cli_errors_are_one_line(can_demos: Path, can_interactions: Path
 
 @pytest.mark.parametrize("critic", ["oracle"])
 def test_oracle_relabel(can_interactions: Path, tmp_path: Path, critic: str) -> None:
-    summary = relabel(can_interactions, tmp_path / "o.hdf5", RelabelConfig(critic=critic, cache_dir=None),
-                      progress=False)
+    summary = relabel(can_interactions, tmp_path / "o.hdf5", RelabelConfig(critic=critic),
+                      progress=False, cache_dir=None)
     assert summary.failed_stops == 0 and summary.relabeled_steps > 0
+
+
+def test_a_smaller_relabel_k_leaves_no_pre_intervention_step_unrelabeled(can_interactions: Path,
+                                                                           tmp_path: Path) -> None:
+    out = tmp_path / "k5.hdf5"
+    relabel(can_interactions, out, RelabelConfig(critic="keyword", k=5), progress=False, cache_dir=None)
+    before = dict(iter_episodes(can_interactions))
+    for name, episode in iter_episodes(out):
+        labels, status = episode.extras["intv_labels"], episode.extras["relabel_status"]
+        assert np.array_equal(labels == -10, status != 0), name  # the label is exactly the relabeled window
+        assert np.sum(labels == -10) < np.sum(before[name].extras["intv_labels"] == -10) or \
+            np.sum(labels == -10) == 0
+        was_pre = before[name].extras["intv_labels"] == -10
+        assert np.all(labels[was_pre & (status == 0)] == 0)  # outside the K = 5 window: the robot's own steps
+
+
+def test_relabel_settings_name_their_non_default_fields() -> None:
+    from dataclasses import fields
+
+    from olaf.relabel import _KEY_ORDER
+
+    assert set(_KEY_ORDER) == {f.name for f in fields(RelabelConfig)}  # a new setting must get a key token
+    assert RelabelConfig().resolved().key() == "embedded_onedim_original_basic_s0.2"
+    assert RelabelConfig(critic="oracle", k=30, feedback=False, scale=0.4).key() == \
+        "oracle_onedim_original_basic_s0.4_nofb_k30"
+    assert RelabelConfig(critic="openai", protocol="structured", temperature=0.0).key() == \
+        "openai_onedim_original_basic_s0.2_structured_t0"
+    assert RelabelConfig(critic=None).resolved("keyword").critic == "keyword"
+
+
+def test_an_interaction_dataset_without_k_is_an_error_unless_k_is_given(can_interactions: Path,
+                                                                        tmp_path: Path) -> None:
+    import shutil
+
+    import h5py
+
+    from olaf.errors import DatasetError
+
+    copy = tmp_path / "nok.hdf5"
+    shutil.copy(can_interactions, copy)
+    with h5py.File(copy, "a") as f:
+        del f["data"].attrs["olaf_interact"]
+    with pytest.raises(DatasetError, match="records no window K"):
+        relabel(copy, tmp_path / "x.hdf5", RelabelConfig(critic="keyword"), progress=False, cache_dir=None)
+    summary = relabel(copy, tmp_path / "y.hdf5", RelabelConfig(critic="keyword", k=15), progress=False,
+                      cache_dir=None)
+    assert summary.stops == _stops(can_interactions)

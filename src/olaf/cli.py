@@ -62,9 +62,9 @@ def _cmd_relabel(args: argparse.Namespace) -> int:
 
     config = RelabelConfig(critic=args.critic, proposal=args.proposal, scale=args.scale, mode=args.mode,
                            protocol=args.protocol, feedback=not args.no_feedback, k=args.k,
-                           temperature=args.temperature, cache_dir=None if args.no_cache else args.cache,
-                           options=_critic_options(args.option))
-    summary = relabel(args.interactions, args.out, config, overwrite=args.overwrite)
+                           temperature=args.temperature)
+    summary = relabel(args.interactions, args.out, config, overwrite=args.overwrite,
+                      cache_dir=None if args.no_cache else args.cache, options=_critic_options(args.option))
     print(summary.text())
     print(f"audit log: {audit_path(Path(args.out))}")
     return 130 if summary.interrupted else 0
@@ -74,14 +74,15 @@ def _cmd_critic_eval(args: argparse.Namespace) -> int:
     import json
     from pathlib import Path
 
-    from olaf.critic.evaluate import evaluate_critic, load_queries, markdown
+    from olaf.critic import DEFAULT_CRITIC
+    from olaf.critic.accuracy import evaluate_critic, load_queries, markdown
     from olaf.critic.proposals import Proposal
 
     queries = load_queries(args.interactions, args.limit)
     reports = [evaluate_critic(name, queries, Proposal(), cache_dir=None if args.no_cache else args.cache,
                                options=_critic_options(args.option) if name == "openai" else None,
                                no_feedback=args.no_feedback, protocol=args.protocol)
-               for name in args.critic or ["embedded"]]
+               for name in args.critic or [DEFAULT_CRITIC]]
     print(markdown(reports))
     if args.json:
         Path(args.json).write_text(json.dumps([r.to_dict() for r in reports], indent=1))
@@ -183,7 +184,9 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
 def _cmd_experiment(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from olaf.experiment import load_config, run_experiment, slug
+    from olaf.experiments.config import load_config, slug
+    from olaf.experiments.layout import Layout
+    from olaf.experiments.runner import run_experiment
 
     overrides = _parse_overrides(args.set)
     if args.critic:
@@ -203,29 +206,28 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         print(f"\ninterrupted: finished stages are kept in {out}; run the same command to continue", file=sys.stderr)
         return 130
     print()
-    print((out / "results.md").read_text())
+    print(Layout(out).results_md.read_text())
     print(f"results in {out}/: results.md, results.json, " + ", ".join(Path(p).name for p in results["plots"]))
     return 1 if results["missing"] else 0
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    import json
     from pathlib import Path
 
-    from olaf.experiment import ExperimentConfig
-    from olaf.report import write_report
+    from olaf.experiments.layout import Layout
+    from olaf.experiments.report import write_report
+    from olaf.experiments.runner import load_saved_config
 
-    out = Path(args.results)
-    if not (out / "config.json").exists():
-        raise OlafError(f"{out} is not an experiment folder (no config.json)")
-    config = ExperimentConfig.from_dict(json.loads((out / "config.json").read_text()))
-    write_report(config, out)
-    print((out / "results.md").read_text())
+    layout = Layout(Path(args.results))
+    write_report(load_saved_config(layout.root), layout)
+    print(layout.results_md.read_text())
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from olaf.data.interactions import DEFAULT_K
     from olaf.policies.weighting import SCHEMES
+    from olaf.seeds import EVAL_SEED_BASE
 
     parser = argparse.ArgumentParser(prog="olaf", description="Teach a robot by talking to it.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -275,7 +277,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--policy", required=True, help="checkpoint file or run folder")
     p.add_argument("--task", help="task (default: the one the policy was trained for)")
     p.add_argument("--n", type=_positive_int, default=50, help="rollouts (default 50)")
-    p.add_argument("--seed", type=int, default=100_000, help="first rollout seed")
+    p.add_argument("--seed", type=int, default=EVAL_SEED_BASE, help="first rollout seed (default %(default)s)")
     p.add_argument("--workers", type=_positive_int, default=1, help="rollout processes")
     p.add_argument("--video", metavar="DIR", help="write MP4s of the first rollouts to DIR")
     p.add_argument("--videos", type=int, default=3, help="how many rollouts to record (default 3)")
@@ -303,7 +305,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--feedback", default="long", help="long (directional), short (object-centric) or none")
     p.add_argument("--n", type=_positive_int, default=100, help="episodes (default 100)")
     p.add_argument("--intervene", action="store_true", help="after a stop, take over, then hand back")
-    p.add_argument("--k", type=_positive_int, default=15, help="pre-intervention steps before a stop (default 15)")
+    p.add_argument("--k", type=_positive_int, default=DEFAULT_K,
+                   help="pre-intervention steps before a stop (default %(default)s)")
     p.add_argument("--max-stops", type=_positive_int, default=3, help="stops per episode with --intervene")
     p.add_argument("--vague-rate", type=float, default=0.0, help="share of vague corrections")
     p.add_argument("--wrong-rate", type=float, default=0.0, help="share of corrections in the wrong direction")
@@ -312,11 +315,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true")
     p.set_defaults(func=_cmd_interact)
 
-    from olaf.critic import CRITICS
+    from olaf.critic import CRITICS, DEFAULT_CRITIC
+    from olaf.critic.base import PROTOCOLS
     from olaf.critic.cache import DEFAULT_CACHE
-    from olaf.critic.llm import PROTOCOLS
     from olaf.critic.proposals import PROPOSALS
-    from olaf.relabel import MODES
+    from olaf.relabel import MODES, RelabelConfig
+
+    relabel_defaults = RelabelConfig()
 
     def critic_args(p: argparse.ArgumentParser) -> None:
         p.add_argument("--cache", default=str(DEFAULT_CACHE), help="answer cache folder (default %(default)s)")
@@ -328,23 +333,28 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("relabel", help="relabel the steps before each stop with the critic's choice")
     p.add_argument("interactions", help="interaction dataset (from olaf interact)")
     p.add_argument("--out", required=True, help="output HDF5 file")
-    p.add_argument("--critic", default="embedded", choices=CRITICS)
-    p.add_argument("--proposal", default="onedim+original", choices=PROPOSALS)
-    p.add_argument("--scale", type=float, default=0.2, help="unit move size in action units (default 0.2)")
-    p.add_argument("--mode", default="basic", choices=MODES, help="basic: one query per stop; full: one per step")
-    p.add_argument("--protocol", default="cot+summary", choices=PROTOCOLS, help="LLM answer protocol (openai)")
+    p.add_argument("--critic", default=DEFAULT_CRITIC, choices=CRITICS, help="default %(default)s")
+    p.add_argument("--proposal", default=relabel_defaults.proposal, choices=PROPOSALS, help="default %(default)s")
+    p.add_argument("--scale", type=float, default=relabel_defaults.scale,
+                   help="unit move size in action units (default %(default)s)")
+    p.add_argument("--mode", default=relabel_defaults.mode, choices=MODES,
+                   help="basic: one query per stop (default); full: one per step")
+    p.add_argument("--protocol", default=relabel_defaults.protocol, choices=PROTOCOLS,
+                   help="LLM answer protocol (openai; default %(default)s)")
     p.add_argument("--k", type=_positive_int, help="steps before each stop (default: the dataset's K)")
-    p.add_argument("--temperature", type=float, default=0.5)
+    p.add_argument("--temperature", type=float, default=relabel_defaults.temperature)
     p.add_argument("--overwrite", action="store_true")
     critic_args(p)
     p.set_defaults(func=_cmd_relabel)
 
     p = sub.add_parser("critic-eval", help="critics' choices at each stop scored against the oracle's")
     p.add_argument("interactions", nargs="+", help="interaction datasets from the simulated user")
-    p.add_argument("--critic", action="append", choices=CRITICS, help="critic to score (repeat; default embedded)")
+    p.add_argument("--critic", action="append", choices=CRITICS,
+                   help=f"critic to score (repeat; default {DEFAULT_CRITIC})")
     p.add_argument("--json", help="write the full report here")
     p.add_argument("--limit", type=_positive_int, help="score at most this many stops of each dataset")
-    p.add_argument("--protocol", default="cot+summary", choices=PROTOCOLS, help="LLM answer protocol (openai)")
+    p.add_argument("--protocol", default=relabel_defaults.protocol, choices=PROTOCOLS,
+                   help="LLM answer protocol (openai; default %(default)s)")
     critic_args(p)
     p.set_defaults(func=_cmd_critic_eval)
 
@@ -356,18 +366,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8000)
     p.add_argument("--token", help="required on every request when not bound to loopback (or OLAF_SERVE_TOKEN)")
-    p.add_argument("--k", type=_positive_int, default=15)
+    p.add_argument("--k", type=_positive_int, default=DEFAULT_K, help="pre-intervention steps (default %(default)s)")
     p.add_argument("--max-stops", type=_positive_int, default=3)
     p.add_argument("--hz", type=float, default=20.0, help="robot speed in steps per second (default 20)")
     p.add_argument("--overwrite", action="store_true")
     p.set_defaults(func=_cmd_serve)
 
-    from olaf.experiment import PRESETS
+    from olaf.experiments.config import PRESETS
+    from olaf.experiments.executors import EXECUTORS
 
     p = sub.add_parser("experiment", help="run a grid of task x method x seed and write the paper's tables")
     p.add_argument("config", help=f"a preset ({', '.join(PRESETS)}) or a JSON config file")
     p.add_argument("--out", help="results folder (default runs/<config name>); a rerun resumes it")
-    p.add_argument("--executor", default="local", choices=["local", "ray"], help="local processes or a Ray cluster")
+    p.add_argument("--executor", default="local", choices=EXECUTORS, help="local processes or a Ray cluster")
     p.add_argument("--workers", type=_positive_int, default=2, help="parallel jobs (local) or CPUs (local Ray)")
     p.add_argument("--address", help="Ray cluster address (with --executor ray; default: start a local one)")
     p.add_argument("--critic", choices=CRITICS, help="override the config's critic")

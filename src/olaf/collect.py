@@ -6,11 +6,9 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from tqdm import tqdm
-
-from olaf.config import Terminated, stop_on_sigterm
 from olaf.data.episode import Episode, EpisodeRecorder
-from olaf.data.hdf5 import DatasetWriter, check_output_path
+from olaf.data.hdf5 import check_output_path
+from olaf.data.recording import recording
 from olaf.data.schema import ActionMode
 from olaf.envs import TASKS, make_env, make_expert
 from olaf.envs.base import EnvConfig, TaskEnv
@@ -89,29 +87,22 @@ def collect_demos(config: CollectConfig, out: str | Path, overwrite: bool = Fals
     out = check_output_path(out, overwrite)
     env = make_env(EnvConfig(task=config.task, cameras=config.cameras))
     expert = make_expert(env, ExpertConfig(noise=config.noise, jitter=config.jitter), seed=config.seed)
-    writer = DatasetWriter(out, env.env_args(), overwrite=overwrite,
-                           attrs={"olaf_collect": asdict(config)})
     start = time.time()
     attempts = successes = 0
     lengths: list[int] = []
-    interrupted = False
-    bar = tqdm(total=config.n, desc=f"collect {config.task}", unit="demo", disable=not progress)
     try:
-        with stop_on_sigterm():
-            while len(writer) < config.n and attempts < config.attempts:
+        with recording(out, env.env_args(), {"olaf_collect": asdict(config)}, overwrite=overwrite,
+                       total=config.n, desc=f"collect {config.task}", unit="demo", progress=progress) as rec:
+            while len(rec) < config.n and attempts < config.attempts:
                 episode = run_expert_episode(env, expert, seed=config.seed + attempts)
                 attempts += 1
                 successes += int(episode.attrs["success"])
                 if episode.attrs["success"] or config.keep_failures:
-                    writer.add(episode)
+                    rec.add(episode)
                     lengths.append(len(episode))
-                    bar.update(1)
-                bar.set_postfix(success=f"{successes}/{attempts}")
-    except (KeyboardInterrupt, Terminated):
-        interrupted = True
+                    rec.bar.update(1)
+                rec.bar.set_postfix(success=f"{successes}/{attempts}")
     finally:
-        bar.close()
-        writer.close()
         env.close()
     return CollectSummary(
         path=str(out),
@@ -120,5 +111,5 @@ def collect_demos(config: CollectConfig, out: str | Path, overwrite: bool = Fals
         successes=successes,
         mean_length=sum(lengths) / max(len(lengths), 1),
         seconds=time.time() - start,
-        interrupted=interrupted,
+        interrupted=rec.interrupted,
     )

@@ -1,11 +1,7 @@
-"""Helpers shared by olaf's config dataclasses: strict construction and graceful stopping."""
+"""Helpers shared by olaf's config dataclasses: strict construction from dicts."""
 
 from __future__ import annotations
 
-import contextlib
-import signal
-import threading
-from collections.abc import Iterator
 from dataclasses import fields
 from typing import Any, TypeVar
 
@@ -19,25 +15,3 @@ def strict_from_dict(cls: type[T], data: dict[str, Any]) -> T:
     if unknown:
         raise ValueError(f"unknown {cls.__name__} keys: {sorted(unknown)}; known: {sorted(known)}")
     return cls(**data)
-
-
-class Terminated(Exception):
-    """SIGTERM arrived: stop like Ctrl-C, keeping what is finished."""
-
-
-@contextlib.contextmanager
-def stop_on_sigterm() -> Iterator[None]:
-    """Within the block, SIGTERM raises :class:`Terminated` (so ``finally`` clauses run). Outside
-    the main thread (signals go to the main thread only) it does nothing."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum: int, frame: Any) -> None:
-        raise Terminated()
-
-    previous = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)

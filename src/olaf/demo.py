@@ -18,7 +18,9 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from olaf.critic.intent import ONEDIM_MOVES
-from olaf.experiment import load_config, run_experiment
+from olaf.experiments.config import load_config
+from olaf.experiments.layout import Layout
+from olaf.experiments.runner import run_experiment
 
 
 def _move_text(decision: dict) -> str:
@@ -50,24 +52,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     start = time.time()
     config = load_config("demo", {"seeds": [int(s) for s in args.seeds.split(",")]})
-    out = Path(args.out)
+    layout = Layout(Path(args.out))
     print(f"olaf demo: {config.description}\n"
           f"Seeds {config.seeds}; {config.interactions} interaction episodes per seed; "
           f"retraining evaluated every {config.retrain.eval_every} epochs on {config.retrain.eval_n} rollouts.\n")
-    results = run_experiment(config, out, workers=args.workers, overwrite=args.fresh)
-    seed = config.seeds[0]
-    audits = sorted((out / "can" / f"seed{seed}").glob("*relabel*.critic.jsonl"))
+    results = run_experiment(config, layout.root, workers=args.workers, overwrite=args.fresh)
+    task, seed = config.tasks[0], config.seeds[0]
+    audits = layout.audits(task, seed)
     if audits:
-        print(f"\nWhat the embedded critic made of the simulated user's corrections (seed {seed}):\n")
+        print(f"\nWhat the {config.critic} critic made of the simulated user's corrections (seed {seed}):\n")
         print(correction_table(audits[0]))
-    print("\n" + (out / "results.md").read_text())
-    summary = results["summary"]["can"]
-    bc, olaf = summary["BC (self-imitation)"], summary["OLAF (long feedback)"]
-    if bc["mean"] is not None and olaf["mean"] is not None:
-        gap = 100 * (olaf["mean"] - bc["mean"])
-        print(f"OLAF - BC: {gap:+.1f} points (mean over {len(olaf['rates'])} seeds; per seed OLAF "
-              f"{[round(100 * r) for r in olaf['rates']]} vs BC {[round(100 * r) for r in bc['rates']]}).")
-    print(f"Plot: {out / 'curves_can.png'}. Everything is in {out}/ ({(time.time() - start) / 60:.1f} min).")
+    print("\n" + layout.results_md.read_text())
+    summary = results["summary"][task]
+    base = config.methods[0].name  # the table's baseline (BC); every other row is compared with it
+    for method in config.methods[1:]:
+        bc, olaf = summary[base], summary[method.name]
+        if bc["mean"] is not None and olaf["mean"] is not None:
+            gap = 100 * (olaf["mean"] - bc["mean"])
+            print(f"{method.name} - {base}: {gap:+.1f} points (mean over {len(olaf['rates'])} seeds; per seed "
+                  f"{[round(100 * r) for r in olaf['rates']]} vs {[round(100 * r) for r in bc['rates']]}).")
+    print(f"Plot: {layout.curves(task)}. Everything is in {layout.root}/ ({(time.time() - start) / 60:.1f} min).")
     return 1 if results["missing"] else 0
 
 

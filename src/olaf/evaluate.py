@@ -19,22 +19,26 @@ from olaf.errors import OlafError
 from olaf.policies.base import BCPolicy, is_image_key
 from olaf.policies.checkpoint import PolicyInfo, load_policy
 from olaf.policies.runner import PolicyRunner
+from olaf.seeds import EVAL_SEED_BASE
 
-EVAL_SEED_BASE = 100_000  # evaluation episodes never reuse the seeds demos are collected with
 RolloutMap = Callable[[Callable[[tuple], Any], list[tuple]], list[Any]]
-_rollout_map: RolloutMap | None = None  # set by an executor that fans rollouts out (Ray)
-_rollout_backend = "processes"
 
 
-def set_rollout_map(fn: RolloutMap | None, backend: str = "processes") -> None:
-    """Run evaluation chunks with ``fn(worker, jobs)`` instead of local processes (None: processes)."""
-    global _rollout_map, _rollout_backend
-    _rollout_map, _rollout_backend = fn, backend if fn is not None else "processes"
+@dataclass(frozen=True)
+class Rollouts:
+    """Where an evaluation's rollouts run: in ``workers`` chunks, each chunk in a local process
+    (``map`` None) or through ``map(worker, jobs)`` (an executor's fan-out, e.g. Ray tasks)."""
 
+    workers: int = 1
+    map: RolloutMap | None = None
+    backend: str = "processes"
 
-def rollout_backend() -> str:
-    """Where evaluation chunks run: ``processes`` or what the executor named (``ray``)."""
-    return _rollout_backend
+    def __post_init__(self) -> None:
+        if self.workers < 1:
+            raise OlafError(f"workers must be >= 1, got {self.workers}")
+
+    def describe(self) -> str:
+        return f"{self.backend} x{self.workers}"
 
 
 @dataclass
@@ -124,10 +128,10 @@ def _worker(args: tuple) -> tuple[list[dict[str, Any]], list[str]]:
     return _run_seeds(policy, task, seeds, horizon, video_dir, video_seeds, progress=False)
 
 
-def _process_map(jobs: list[tuple]) -> list[Any]:
+def _process_map(worker: Callable[[tuple], Any], jobs: list[tuple]) -> list[Any]:
     pool = mp.get_context("spawn").Pool(len(jobs))
     try:
-        return pool.map(_worker, jobs)
+        return pool.map(worker, jobs)
     except BaseException:
         pool.terminate()
         raise
@@ -138,15 +142,16 @@ def _process_map(jobs: list[tuple]) -> list[Any]:
 
 def evaluate(checkpoint: str | Path, task: str | None = None, n: int = 50, seed: int = EVAL_SEED_BASE,
              horizon: int | None = None, workers: int = 1, video_dir: str | Path | None = None,
-             videos: int = 3, progress: bool = True) -> EvalResult:
-    """Roll out the checkpoint's policy on ``n`` seeds (``seed``..``seed+n-1``).
+             videos: int = 3, progress: bool = True, rollouts: Rollouts | None = None) -> EvalResult:
+    """Roll out the checkpoint's policy on ``n`` seeds (``seed``..``seed+n-1``), in ``workers``
+    local processes, or as ``rollouts`` says (which then sets the workers).
 
-    The result does not depend on ``workers``: each episode is seeded by its own seed.
+    The result does not depend on where rollouts run: each episode is seeded by its own seed.
     """
     if n < 1:
         raise OlafError(f"n must be >= 1, got {n}")
-    if workers < 1:
-        raise OlafError(f"workers must be >= 1, got {workers}")
+    rollouts = rollouts or Rollouts(workers)
+    workers = rollouts.workers
     policy, info = load_policy(checkpoint)
     task = task or info.task
     check_task(info, task)
@@ -161,7 +166,7 @@ def evaluate(checkpoint: str | Path, task: str | None = None, n: int = 50, seed:
     else:
         chunks = [seeds[i::workers] for i in range(workers)]
         jobs = [(str(Path(checkpoint).resolve()), task, c, horizon, vdir, video_seeds) for c in chunks if c]
-        parts = _rollout_map(_worker, jobs) if _rollout_map is not None else _process_map(jobs)
+        parts = (rollouts.map or _process_map)(_worker, jobs)
         episodes = sorted((e for part, _ in parts for e in part), key=lambda e: e["seed"])
         written = sorted(v for _, vs in parts for v in vs)
     return EvalResult(

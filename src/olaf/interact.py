@@ -18,24 +18,20 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
-from olaf.config import Terminated, stop_on_sigterm
 from olaf.data.episode import Episode, EpisodeRecorder
-from olaf.data.hdf5 import DatasetWriter, check_output_path
-from olaf.data.schema import CORRECTIONS_KEY, INTV_LABELS_KEY, ActionMode, IntvLabel
+from olaf.data.hdf5 import check_output_path
+from olaf.data.interactions import CORRECTIONS_KEY, DEFAULT_K, INTERACT_ATTR, INTV_LABELS_KEY, label_episode
+from olaf.data.recording import recording
+from olaf.data.schema import ActionMode
 from olaf.envs.base import TaskEnv
-from olaf.envs.expert import ScriptedExpert
 from olaf.errors import OlafError
 from olaf.evaluate import check_task, make_eval_env
 from olaf.policies.checkpoint import load_policy
 from olaf.policies.runner import PolicyRunner
-from olaf.registry import Registry
+from olaf.seeds import interaction_seed
+from olaf.users import USERS
 from olaf.users.base import FEEDBACK_KINDS, Correction, User
-
-INTERACT_SEED_BASE = 200_000  # apart from demo (0..) and evaluation (100000..) seeds
-USERS = Registry("user", {"simulated": "olaf.users.simulated:SimulatedUser",
-                          "keyboard": "olaf.users.keyboard:KeyboardUser"})
 
 
 @dataclass
@@ -46,7 +42,7 @@ class InteractConfig:
     feedback: str = "long"
     n: int = 100
     intervene: bool = False
-    k: int = 15
+    k: int = DEFAULT_K
     seed: int = 0
     max_stops: int = 3
     vague_rate: float = 0.0
@@ -60,17 +56,6 @@ class InteractConfig:
         for name in ("n", "k", "max_stops"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
-
-
-def label_episode(modes: np.ndarray, stop_steps: list[int], k: int) -> np.ndarray:
-    """``intv_labels``: robot 0, intervention 1, and -10 on the robot steps among the K steps
-    before each stop (fewer where the stop comes early in the episode)."""
-    labels = np.where(modes == int(ActionMode.INTERVENTION), int(IntvLabel.INTERVENTION), int(IntvLabel.ROBOT))
-    for stop in stop_steps:
-        for i in range(max(0, stop - k), min(stop, len(modes))):
-            if modes[i] == int(ActionMode.ROBOT):
-                labels[i] = int(IntvLabel.PRE_INTERVENTION)
-    return labels.astype(np.int64)
 
 
 def _corrections_table(stops: list[tuple[int, Correction, np.ndarray, str]], state_dim: int) -> dict[str, np.ndarray]:
@@ -87,24 +72,9 @@ def _corrections_table(stops: list[tuple[int, Correction, np.ndarray, str]], sta
     }
 
 
-class ExpertActor:
-    """A scripted expert in the robot's seat (the runner interface), for tests and baselines."""
-
-    def __init__(self, expert: ScriptedExpert) -> None:
-        self.expert = expert
-
-    def reset(self, seed: int) -> None:
-        self.expert.reset(seed)
-
-    def check_obs(self, obs: dict[str, np.ndarray]) -> None:
-        return None
-
-    def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        return self.expert.act()
-
-
-def run_interaction_episode(env: TaskEnv, runner: PolicyRunner | ExpertActor, user: User, seed: int, k: int = 15,
+def run_interaction_episode(env: TaskEnv, runner: PolicyRunner, user: User, seed: int, k: int = DEFAULT_K,
                             max_stops: int = 3) -> Episode:
+    """One episode: ``runner`` (anything with reset / check_obs / act) drives until ``user`` stops it."""
     obs = env.reset(seed=seed)
     runner.reset(seed)
     runner.check_obs(obs)
@@ -197,24 +167,20 @@ def interact(config: InteractConfig, out: str | Path, overwrite: bool = False, p
     user = user or make_user(config)
     env = make_eval_env(policy, config.task, horizon=None, video=False)
     runner = PolicyRunner(policy)
-    writer = DatasetWriter(out, env.env_args(), overwrite=overwrite, attrs={"olaf_interact": asdict(config)})
     summary = InteractSummary(path=str(out))
     start = time.time()
-    bar = tqdm(total=config.n, desc=f"interact {config.task}", unit="ep", disable=not progress)
     try:
-        with stop_on_sigterm():
+        with recording(out, env.env_args(), {INTERACT_ATTR: asdict(config)}, overwrite=overwrite, total=config.n,
+                       desc=f"interact {config.task}", unit="ep", progress=progress) as rec:
             for i in range(config.n):
-                seed = INTERACT_SEED_BASE + config.seed * 10_000 + i
-                episode = run_interaction_episode(env, runner, user, seed, k=config.k, max_stops=config.max_stops)
-                writer.add(episode)
+                episode = run_interaction_episode(env, runner, user, interaction_seed(config.seed, i), k=config.k,
+                                                  max_stops=config.max_stops)
+                rec.add(episode)
                 summary.add(episode)
-                bar.update(1)
-                bar.set_postfix(stops=summary.stops, success=summary.successes)
-    except (KeyboardInterrupt, Terminated):
-        summary.interrupted = True
+                rec.bar.update(1)
+                rec.bar.set_postfix(stops=summary.stops, success=summary.successes)
     finally:
-        bar.close()
-        writer.close()
         env.close()
+    summary.interrupted = rec.interrupted
     summary.seconds = time.time() - start
     return summary

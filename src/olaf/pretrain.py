@@ -2,32 +2,27 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from olaf.collect import CollectConfig, collect_demos
-from olaf.envs import TASKS
-from olaf.envs.base import PretrainDefaults
+from olaf.envs import pretrain_defaults
+from olaf.seeds import demo_seed
 from olaf.train import TrainConfig, train
-
-
-def pretrain_defaults(task: str, **overrides: Any) -> PretrainDefaults:
-    return replace(TASKS.load(task).pretrain, **overrides)
 
 
 def pretrain(task: str, out: str | Path, seed: int = 0, eval_n: int = 50, workers: int = 1,
              overwrite: bool = False, progress: bool = True, **overrides: Any) -> dict[str, Any]:
     """Demos in ``out/demos.hdf5`` and the policy in ``out/policy``; returns the training metrics.
 
-    Demo seeds are ``seed * 1000 + i``, so pretrained policies of different seeds see different
-    demonstrations, as separately collected human demos would be.
+    Demo seeds come from :func:`olaf.seeds.demo_seed`, so pretrained policies of different seeds
+    see different demonstrations.
     """
     settings = pretrain_defaults(task, **overrides)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     demos = out / "demos.hdf5"
-    collect = CollectConfig(task=task, n=settings.demos, seed=seed * 1000, noise=settings.noise,
+    collect = CollectConfig(task=task, n=settings.demos, seed=demo_seed(seed), noise=settings.noise,
                             jitter=settings.jitter)
     summary = collect_demos(collect, demos, overwrite=overwrite, progress=progress)
     if progress:

@@ -7,6 +7,7 @@ costs nothing until it is used (robosuite, torch and LLM runtimes are heavy to i
 from __future__ import annotations
 
 import importlib
+from collections.abc import Iterator
 from typing import Any
 
 from olaf.errors import OlafError
@@ -19,18 +20,14 @@ class Registry:
         self.kind = kind
         self._entries: dict[str, str] = dict(entries or {})
 
-    def register(self, name: str, entry_point: str) -> None:
-        if name in self._entries:
-            raise ValueError(f"{self.kind} {name!r} is already registered")
-        if ":" not in entry_point:
-            raise ValueError(f"entry point {entry_point!r} must look like 'package.module:Attribute'")
-        self._entries[name] = entry_point
-
     def names(self) -> list[str]:
         return sorted(self._entries)
 
     def __contains__(self, name: object) -> bool:
         return name in self._entries
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.names())
 
     def check(self, name: str) -> str:
         """Return ``name`` if it is registered, else raise an error listing the known names."""

@@ -14,65 +14,83 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
-from olaf.config import Terminated, stop_on_sigterm
-from olaf.critic import CRITICS, make_critic
-from olaf.critic.base import Decision
+from olaf.critic import CRITICS, DEFAULT_CRITIC, make_critic
+from olaf.critic.base import DEFAULT_PROTOCOL, DEFAULT_TEMPERATURE, Decision, query_at, stop_query
 from olaf.critic.cache import DEFAULT_CACHE, Ledger
-from olaf.critic.proposals import Proposal, check_proposal, to_ints
-from olaf.critic.scene import query_at
+from olaf.critic.proposals import DEFAULT_PROPOSAL, DEFAULT_SCALE, Proposal, check_proposal, to_ints
 from olaf.data.episode import Episode
-from olaf.data.hdf5 import (
-    DatasetWriter,
-    check_output_path,
-    decode_attr,
-    env_args_of,
-    episode_names,
-    open_dataset,
-    read_episode,
+from olaf.data.hdf5 import check_output_path, decode_attr, env_args_of, episode_names, open_dataset, read_episode
+from olaf.data.interactions import (
+    CANDIDATE_KEY,
+    CORRECTIONS_KEY,
+    INTV_LABELS_KEY,
+    ORIGINAL_KEY,
+    RELABELS_KEY,
+    STATUS_KEY,
+    RelabelStatus,
+    dataset_k,
+    label_episode,
+    not_interaction,
+    pre_intervention_steps,
+    stops_of,
 )
-from olaf.data.schema import CORRECTIONS_KEY, INTV_LABELS_KEY, ActionMode, IntvLabel
-from olaf.envs import make_env
-from olaf.envs.base import EnvConfig, TaskEnv
-from olaf.errors import DatasetError, OlafError
+from olaf.data.recording import recording
+from olaf.envs import env_from_args
+from olaf.envs.base import TaskEnv
+from olaf.errors import OlafError
 
 MODES = ("basic", "full")
-ORIGINAL_KEY = "relabel_original_actions"
-CANDIDATE_KEY = "relabel_candidate"
-STATUS_KEY = "relabel_status"
-RELABELS_KEY = "relabels"
-RELABELED, UNTOUCHED, FAILED = 1, 0, -1
+# The order a results key names the settings in (olaf.experiments); every field is listed.
+_KEY_ORDER = ("critic", "proposal", "mode", "scale", "feedback", "k", "protocol", "temperature")
+_KEY_ALWAYS = ("critic", "proposal", "mode", "scale")
+_KEY_TOKENS = {"critic": str, "proposal": lambda v: v.replace("+", "_"), "mode": str, "scale": lambda v: f"s{v:g}",
+               "feedback": lambda v: "nofb", "k": lambda v: f"k{v}", "protocol": str,
+               "temperature": lambda v: f"t{v:g}"}
 
 
 @dataclass
 class RelabelConfig:
-    critic: str = "embedded"
-    proposal: str = "onedim+original"
-    scale: float = 0.2
-    mode: str = "basic"
-    protocol: str = "cot+summary"
+    """How the steps before each stop are relabeled: the one settings object of ``olaf relabel``,
+    an experiment method's ``relabel`` and the page's pipeline. The defaults are the paper's."""
+
+    critic: str | None = None  # None: the default critic (embedded), or an experiment's "critic"
+    proposal: str = DEFAULT_PROPOSAL
+    scale: float = DEFAULT_SCALE
+    mode: str = "basic"  # basic: one query per stop; full: one per step
+    protocol: str = DEFAULT_PROTOCOL  # how an LLM critic answers
     feedback: bool = True  # False: the no-feedback variant (the correction is left out)
     k: int | None = None  # steps before each stop to relabel; None: the dataset's K
-    temperature: float = 0.5
-    cache_dir: str | None = str(DEFAULT_CACHE)
-    options: dict[str, Any] = field(default_factory=dict)
+    temperature: float = DEFAULT_TEMPERATURE
 
     def __post_init__(self) -> None:
-        if self.critic not in CRITICS:
-            raise OlafError(f"unknown critic {self.critic!r}; known: {', '.join(CRITICS)}")
+        if self.critic is not None:
+            CRITICS.check(self.critic)
         check_proposal(self.proposal)
+        Proposal(self.proposal, self.scale)
         if self.mode not in MODES:
             raise OlafError(f"unknown mode {self.mode!r}; known: {', '.join(MODES)}")
         if self.k is not None and self.k < 1:
             raise OlafError(f"k must be >= 1, got {self.k}")
         if not 0.0 <= self.temperature <= 2.0:
             raise OlafError(f"temperature must be in [0, 2], got {self.temperature}")
+
+    def resolved(self, default_critic: str = DEFAULT_CRITIC) -> RelabelConfig:
+        """These settings with the critic named (``default_critic`` where it was left out)."""
+        return replace(self, critic=self.critic or default_critic)
+
+    def key(self) -> str:
+        """A name for a relabeling with these settings: the critic, proposal, mode and scale, then
+        every other setting that differs from its default (``nofb``, ``k30``, ``structured``...)."""
+        defaults = RelabelConfig()
+        parts = [_KEY_TOKENS[name](getattr(self, name)) for name in _KEY_ORDER
+                 if name in _KEY_ALWAYS or getattr(self, name) != getattr(defaults, name)]
+        return "_".join(parts)
 
 
 @dataclass
@@ -94,51 +112,6 @@ class RelabelSummary:
                 f"({self.failed_steps} steps kept their actions)\ncritic: {self.ledger.text()}")
 
 
-def env_for(f) -> TaskEnv:
-    """A low-dimensional copy of the dataset's task environment (for states and scenes)."""
-    args = env_args_of(f)
-    olaf = args.get("olaf") or {}
-    if "config" not in olaf:
-        raise DatasetError(f"{f.filename}: env_args has no olaf task config (not written by olaf?)")
-    config = dict(olaf["config"])
-    config["cameras"] = False
-    return make_env(EnvConfig(**config))
-
-
-def dataset_k(f) -> int:
-    """The K the interaction dataset was labeled with (15, the paper's, if it does not say)."""
-    interact = decode_attr(f["data"].attrs.get("olaf_interact", "{}"))
-    try:
-        return int(interact["k"])
-    except (TypeError, ValueError, KeyError):
-        return 15
-
-
-def not_interaction(where: str) -> DatasetError:
-    return DatasetError(f"{where}: no corrections table or intv_labels: not an interaction dataset "
-                        "(write one with `olaf interact`)")
-
-
-def stops_of(episode: Episode, name: str) -> list[dict[str, Any]]:
-    """The stops of an interaction episode, one dict per corrections row."""
-    if CORRECTIONS_KEY not in episode.tables or INTV_LABELS_KEY not in episode.extras:
-        raise not_interaction(name)
-    table = episode.tables[CORRECTIONS_KEY]
-    rows = []
-    for j in range(len(table["step"])):
-        intent = table["intent"][j]
-        rows.append({"step": int(table["step"][j]), "text": str(table["text"][j]), "kind": str(table["kind"][j]),
-                     "mistake": str(table["mistake"][j]), "intent": json.loads(intent) if intent else None,
-                     "state": np.asarray(table["state"][j])})
-    return rows
-
-
-def region(episode: Episode, stop: int, k: int) -> list[int]:
-    """The robot steps among the K before a stop."""
-    return [i for i in range(max(0, stop - k), min(stop, len(episode)))
-            if episode.action_modes[i] == int(ActionMode.ROBOT)]
-
-
 def _decision_record(decision: Decision) -> dict[str, Any]:
     return {"ok": decision.ok, "index": decision.index, "grip": decision.grip, "action_ints": decision.action_ints,
             "error": decision.error}
@@ -149,19 +122,19 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
     """The episode with its pre-intervention actions relabeled (a copy; the input is not changed)."""
     stops = stops_of(episode, name)
     actions = episode.actions.copy()
-    status = np.zeros(len(episode), dtype=np.int8)
+    status = np.full(len(episode), int(RelabelStatus.UNTOUCHED), dtype=np.int8)
     candidate = np.full(len(episode), -1, dtype=np.int64)
-    labels = episode.extras[INTV_LABELS_KEY].copy()
+    # Pre-intervention is what this relabeling's window covers (its K may differ from the interaction's).
+    labels = label_episode(episode.action_modes, [stop["step"] for stop in stops], k)
     rows = {"step": [], "status": [], "candidate": [], "grip": [], "steps": [], "error": [], "intent": [],
             "critic": []}
     counts = {"stops": 0, "relabeled": 0, "failed_stops": 0, "failed_steps": 0}
     for j, stop in enumerate(stops):
-        steps = region(episode, stop["step"], k)
+        steps = pre_intervention_steps(episode.action_modes, stop["step"], k)
         correction = stop["text"] if config.feedback else ""
         decisions: dict[int, Decision] = {}
         if config.mode == "basic" or not steps:
-            last = steps[-1] if steps else max(stop["step"] - 1, 0)
-            query = query_at(env, stop["state"], correction, episode.actions[last], stop["kind"], stop["intent"])
+            query = stop_query(env, episode, stop, k, correction)
             decision = critic.decide(query)
             decisions = {i: decision for i in steps}
             _log(audit, name, j, stop["step"], query, decision)
@@ -172,13 +145,12 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
                 _log(audit, name, j, i, query, decisions[i])
         failed = [i for i in steps if not decisions[i].ok]
         for i in steps:
-            labels[i] = int(IntvLabel.PRE_INTERVENTION)
             d = decisions[i]
             if not d.ok:
-                status[i] = FAILED
+                status[i] = int(RelabelStatus.FAILED)
                 continue
             actions[i] = proposal.apply(episode.actions[i], d.index, d.grip, d.action_ints)
-            status[i] = RELABELED
+            status[i] = int(RelabelStatus.RELABELED)
             candidate[i] = -1 if d.index is None else d.index
         first = decisions[steps[0]] if steps else None
         rows["step"].append(stop["step"])
@@ -233,11 +205,15 @@ def audit_path(out: Path) -> Path:
 
 
 def relabel(interactions: str | Path, out: str | Path, config: RelabelConfig, overwrite: bool = False,
-            progress: bool = True, critic=None) -> RelabelSummary:
-    """Relabel ``interactions`` into ``out``, episode by episode (each written as soon as it is done)."""
+            progress: bool = True, critic=None, cache_dir: str | Path | None = DEFAULT_CACHE,
+            options: dict[str, Any] | None = None) -> RelabelSummary:
+    """Relabel ``interactions`` into ``out``, episode by episode (each written as soon as it is done).
+    ``cache_dir`` holds the critic's answers (None: no cache); ``options`` go to its backend."""
     out = check_output_path(out, overwrite)
     if Path(interactions).resolve() == out.resolve():
         raise OlafError("the output must be a new file, not the interaction dataset itself")
+    config = config.resolved()
+    options = dict(options or {})
     proposal = Proposal(config.proposal, config.scale)
     summary = RelabelSummary(path=str(out))
     start = time.time()
@@ -247,35 +223,32 @@ def relabel(interactions: str | Path, out: str | Path, config: RelabelConfig, ov
             if CORRECTIONS_KEY not in f["data"][name] or INTV_LABELS_KEY not in f["data"][name]:
                 raise not_interaction(f"{interactions}: {name}")
         k = config.k or dataset_k(f)
-        critic = critic or make_critic(config.critic, proposal, protocol=config.protocol,
-                                       cache_dir=config.cache_dir, temperature=config.temperature,
-                                       options=config.options)
-        env = env_for(f)
+        critic = critic or make_critic(config.critic, proposal, protocol=config.protocol, cache_dir=cache_dir,
+                                       temperature=config.temperature, options=options)
+        env = env_from_args(env_args_of(f), str(interactions))
         attrs = {key: decode_attr(v) for key, v in f["data"].attrs.items() if key.startswith("olaf_")}
-        attrs["olaf_relabel"] = {**asdict(config), "k": k, "source": str(interactions),
-                                 "options": {key: v for key, v in config.options.items() if "key" not in key.lower()}}
+        attrs["olaf_relabel"] = {**asdict(config), "k": k, "cache_dir": None if cache_dir is None else str(cache_dir),
+                                 "options": {key: v for key, v in options.items() if "key" not in key.lower()},
+                                 "source": str(interactions)}
         total = sum(len(f["data"][n][CORRECTIONS_KEY]["step"]) for n in names)
-        writer = DatasetWriter(out, env_args_of(f), overwrite=overwrite, attrs=attrs)
-        bar = tqdm(total=total, desc=f"relabel ({config.critic}, {config.mode})", unit="stop", disable=not progress)
         try:
-            with stop_on_sigterm(), open(audit_path(out), "w") as audit:
+            with recording(out, env_args_of(f), attrs, overwrite=overwrite, total=total, unit="stop",
+                           desc=f"relabel ({config.critic}, {config.mode})", progress=progress) as rec, \
+                    open(audit_path(out), "w") as audit:
                 for name in names:
                     episode = read_episode(f["data"][name])
                     relabeled, counts = relabel_episode(episode, name, env, critic, proposal, config, k, audit)
-                    writer.add(relabeled)
+                    rec.add(relabeled)
                     summary.episodes += 1
                     summary.stops += counts["stops"]
                     summary.relabeled_steps += counts["relabeled"]
                     summary.failed_stops += counts["failed_stops"]
                     summary.failed_steps += counts["failed_steps"]
-                    bar.update(counts["stops"])
-                    bar.set_postfix(failed=summary.failed_stops, calls=critic.ledger.calls)
-        except (KeyboardInterrupt, Terminated):
-            summary.interrupted = True
+                    rec.bar.update(counts["stops"])
+                    rec.bar.set_postfix(failed=summary.failed_stops, calls=critic.ledger.calls)
         finally:
-            bar.close()
-            writer.close()
             env.close()
+    summary.interrupted = rec.interrupted
     summary.ledger = critic.ledger
     summary.seconds = time.time() - start
     return summary

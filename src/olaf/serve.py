@@ -13,7 +13,7 @@ press Start holds it (until it stays silent for ``DRIVER_TIMEOUT`` seconds); ano
 
 from __future__ import annotations
 
-import dataclasses
+import contextlib
 import hmac
 import ipaddress
 import json
@@ -31,14 +31,17 @@ from urllib.parse import parse_qs, urlparse
 
 import numpy as np
 
-from olaf.data.hdf5 import DatasetWriter, check_output_path
+from olaf.data.hdf5 import check_output_path
+from olaf.data.interactions import DEFAULT_K, INTERACT_ATTR
+from olaf.data.recording import recording
 from olaf.envs import make_env
 from olaf.envs.base import EnvConfig
 from olaf.errors import OlafError
 from olaf.evaluate import check_task
-from olaf.interact import INTERACT_SEED_BASE, run_interaction_episode
+from olaf.interact import run_interaction_episode
 from olaf.policies.checkpoint import load_policy
 from olaf.policies.runner import PolicyRunner
+from olaf.seeds import interaction_seed
 from olaf.users.human import Controls, HumanUser, Quit
 
 PAGE = Path(__file__).with_name("web") / "index.html"
@@ -76,7 +79,7 @@ class ServeConfig:
     host: str = "127.0.0.1"
     port: int = 8000
     token: str | None = None
-    k: int = 15
+    k: int = DEFAULT_K
     max_stops: int = 3
     hz: float = 20.0
     seed: int = 0
@@ -97,7 +100,6 @@ class Session:
         self.controls = Controls(hz=config.hz)
         self.user = HumanUser(self.controls, on_step=self._grab)
         self.env = None
-        self.writer: DatasetWriter | None = None
         self.error = ""
         self.built = threading.Event()
         self.episodes = 0
@@ -118,32 +120,34 @@ class Session:
 
     def _loop(self) -> None:
         # The environment (and its GL context, for the camera) lives in this thread.
+        attrs = {INTERACT_ATTR: {"task": self.config.task, "user": "browser", "policy": self.config.policy,
+                                 "k": self.config.k}}
+        stack = contextlib.ExitStack()  # closes the dataset, then the environment
         try:
-            self.env = make_env(EnvConfig(task=self.config.task, cameras=True))
-            self.writer = DatasetWriter(self.out, self.env.env_args(), overwrite=self.config.overwrite,
-                                        attrs={"olaf_interact": {"task": self.config.task, "user": "browser",
-                                                                 "policy": self.config.policy, "k": self.config.k}})
+            self.env = stack.enter_context(contextlib.closing(make_env(EnvConfig(task=self.config.task,
+                                                                                 cameras=True))))
+            rec = stack.enter_context(recording(self.out, self.env.env_args(), attrs,
+                                                overwrite=self.config.overwrite, progress=False))
         except Exception as exc:
+            stack.close()
             self.error = f"could not start the robot: {exc}"
             self.built.set()
             return
         self.built.set()
-        try:
-            while not self.controls.quit:
-                seed = INTERACT_SEED_BASE + self.config.seed * 10_000 + 5_000 + self.episodes
-                episode = run_interaction_episode(self.env, self.runner, self.user, seed, k=self.config.k,
-                                                  max_stops=self.config.max_stops)
-                episode.attrs["user"] = "browser"
-                self.writer.add(episode)
-                self.episodes += 1
-                self.controls.set_status("saved")
-        except Quit:
-            pass
-        except Exception as exc:  # shown on the page; finished episodes are already on disk
-            self.error = f"the robot loop stopped: {exc}"
-        finally:
-            self.writer.close()
-            self.env.close()
+        with stack:
+            try:
+                while not self.controls.quit:
+                    seed = interaction_seed(self.config.seed, self.episodes, page=True)
+                    episode = run_interaction_episode(self.env, self.runner, self.user, seed, k=self.config.k,
+                                                      max_stops=self.config.max_stops)
+                    episode.attrs["user"] = "browser"
+                    rec.add(episode)
+                    self.episodes += 1
+                    self.controls.set_status("saved")
+            except Quit:
+                pass
+            except Exception as exc:  # shown on the page; finished episodes are already on disk
+                self.error = f"the robot loop stopped: {exc}"
 
     # ----- driving -----
     def claim(self, driver: str | None) -> str:
@@ -172,7 +176,8 @@ class Session:
         """Relabel (embedded critic), retrain on demos + relabeled data, evaluate before and after."""
         from olaf.evaluate import evaluate
         from olaf.relabel import RelabelConfig, relabel
-        from olaf.train import TrainConfig, train
+        from olaf.retrain import retrain_config
+        from olaf.train import train
 
         if self.pipeline.startswith("running"):
             raise OlafError("the pipeline is already running")
@@ -186,14 +191,13 @@ class Session:
             try:
                 folder = self.out.with_name(self.out.stem + "_learned")
                 folder.mkdir(exist_ok=True)
-                self.pipeline = "running: relabeling with the embedded critic"
-                relabeled = relabel(self.out, folder / "relabeled.hdf5", RelabelConfig(critic="embedded"),
-                                    overwrite=True, progress=False)
+                settings = RelabelConfig().resolved()  # the paper's settings, the offline critic
+                self.pipeline = f"running: relabeling with the {settings.critic} critic"
+                relabeled = relabel(self.out, folder / "relabeled.hdf5", settings, overwrite=True, progress=False)
                 self.pipeline = "running: retraining on demos + relabeled data"
-                policy, _ = load_policy(self.config.policy)  # retrain the same architecture, from scratch
-                train(TrainConfig(data=[demos, str(folder / "relabeled.hdf5")], policy=policy.name, preset="cpu",
-                                  policy_overrides=dataclasses.asdict(policy.config), epochs=self.config.epochs,
-                                  steps_per_epoch=200), folder / "policy", overwrite=True, progress=False)
+                # the same architecture as the taught policy, from scratch
+                train(retrain_config(self.config.task, [demos, str(folder / "relabeled.hdf5")], like=self.config.policy,
+                                     epochs=self.config.epochs), folder / "policy", overwrite=True, progress=False)
                 self.pipeline = "running: evaluating before and after"
                 n = self.config.eval_n
                 before = evaluate(self.config.policy, self.config.task, n=n, progress=False)

@@ -14,7 +14,7 @@ import math
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
@@ -28,6 +28,9 @@ from olaf.policies import POLICY_CONFIGS
 from olaf.policies.base import BCPolicy, Normalization
 from olaf.policies.checkpoint import build_policy, load_policy, read_checkpoint, save_checkpoint
 from olaf.policies.weighting import check_scheme, class_mix, scheme_weights
+
+if TYPE_CHECKING:
+    from olaf.evaluate import Rollouts
 
 WEIGHTINGS = ("sampling", "loss")
 
@@ -136,9 +139,10 @@ def _summary(evals: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite: bool = False,
-          progress: bool = True) -> dict[str, Any]:
-    """Train (or resume) a run in ``out``; returns the metrics written to ``metrics.json``."""
-    from olaf.evaluate import evaluate
+          progress: bool = True, rollouts: Rollouts | None = None) -> dict[str, Any]:
+    """Train (or resume) a run in ``out``; returns the metrics written to ``metrics.json``.
+    Evaluations run in ``eval_workers`` local processes, or as ``rollouts`` says."""
+    from olaf.evaluate import Rollouts, evaluate
 
     out = Path(out)
     last = out / "last.pt"
@@ -192,8 +196,8 @@ def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite:
         if config.eval_every and (epoch % config.eval_every == 0 or epoch == config.epochs):
             ckpt = out / f"epoch_{epoch}.pt"
             save_checkpoint(ckpt, policy, data.task, data.env_args)
-            result = evaluate(ckpt, data.task, n=config.eval_n, workers=config.eval_workers,
-                              horizon=config.eval_horizon, progress=progress)
+            result = evaluate(ckpt, data.task, n=config.eval_n, horizon=config.eval_horizon, progress=progress,
+                              rollouts=rollouts or Rollouts(config.eval_workers))
             metrics["evals"].append({"epoch": epoch, "success_rate": result.success_rate,
                                      "successes": result.successes, "n": result.n})
             metrics.update(_summary(metrics["evals"]))

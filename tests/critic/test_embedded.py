@@ -11,9 +11,9 @@ import pytest
 from olaf.critic.cache import Cache
 from olaf.critic.embedded import MODEL_SHA256, EmbeddedReader, _sha256, model_path
 from olaf.critic.grounded import GroundedCritic
-from olaf.critic.intent import Intent, Scene, mentioned
+from olaf.critic.intent import Intent, mentioned
 from olaf.critic.proposals import Proposal
-from olaf.critic.scene import parse_state_text, scene_from_state
+from olaf.critic.scene import Scene, parse_state_text, scene_from_state
 
 HELDOUT = json.loads((Path(__file__).parent / "heldout_corrections.json").read_text())
 

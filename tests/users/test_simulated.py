@@ -3,10 +3,28 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from olaf.data.interactions import label_episode
 from olaf.envs import make_env, make_expert
-from olaf.interact import ExpertActor, label_episode, run_interaction_episode
+from olaf.envs.expert import ScriptedExpert
+from olaf.interact import run_interaction_episode
 from olaf.users import phrases
 from olaf.users.simulated import SimulatedUser, SimulatedUserConfig
+
+
+class ExpertActor:
+    """A scripted expert in the robot's seat (the runner interface the interaction loop drives)."""
+
+    def __init__(self, expert: ScriptedExpert) -> None:
+        self.expert = expert
+
+    def reset(self, seed: int) -> None:
+        self.expert.reset(seed)
+
+    def check_obs(self, obs: dict[str, np.ndarray]) -> None:
+        return None
+
+    def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        return self.expert.act()
 
 
 @pytest.mark.parametrize("task", ["can", "square", "threading", "coffee"])

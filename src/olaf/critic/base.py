@@ -1,7 +1,7 @@
 """The critic interface: a relabel query in, a decision out.
 
 A :class:`Query` is everything a critic may use at one state: the task's text, the textualized
-state, the :class:`~olaf.critic.intent.Scene` parsed from it, the correction (empty for the
+state, the :class:`~olaf.critic.scene.Scene` parsed from it, the correction (empty for the
 no-feedback variant), the policy's original action, and, for the oracle only, the simulated
 user's privileged intent. A :class:`Decision` is the critic's answer: a candidate index and a
 gripper value (one-dimensional proposals) or a 7-D action (llm-gives / llm-edits), or a failure
@@ -17,8 +17,15 @@ from typing import Any, Protocol
 import numpy as np
 
 from olaf.critic.cache import Ledger
-from olaf.critic.intent import Scene
 from olaf.critic.proposals import Proposal
+from olaf.critic.scene import Scene, scene_of
+from olaf.data.episode import Episode
+from olaf.data.interactions import pre_intervention_steps
+from olaf.envs.base import TaskEnv
+
+PROTOCOLS = ("cot+summary", "structured")  # how an LLM critic answers: the paper's, or one JSON call
+DEFAULT_PROTOCOL = PROTOCOLS[0]
+DEFAULT_TEMPERATURE = 0.5
 
 
 @dataclass
@@ -53,3 +60,20 @@ class Critic(Protocol):
 
     def decide(self, query: Query) -> Decision:
         ...
+
+
+def query_at(env: TaskEnv, state: np.ndarray, correction: str, original: np.ndarray, kind: str = "long",
+             privileged: dict[str, Any] | None = None) -> Query:
+    """The query for the simulator state ``state`` (restored into ``env``)."""
+    env.set_state(state)
+    return Query(task=env.name, task_text=env.task_text(), state_text=env.state_text(), scene=scene_of(env),
+                 correction=correction, original=np.asarray(original, dtype=np.float64), kind=kind,
+                 privileged=privileged)
+
+
+def stop_query(env: TaskEnv, episode: Episode, stop: dict[str, Any], k: int, correction: str) -> Query:
+    """The query about a stop (Basic mode): the state at the stop, the policy's last action before
+    it, ``correction`` (the stop's text, or "" for the no-feedback variant)."""
+    steps = pre_intervention_steps(episode.action_modes, stop["step"], k)
+    last = steps[-1] if steps else max(stop["step"] - 1, 0)
+    return query_at(env, stop["state"], correction, episode.actions[last], stop["kind"], stop["intent"])

@@ -17,8 +17,9 @@ from typing import Any, Protocol
 
 from olaf.critic.base import Decision, Query
 from olaf.critic.cache import Cache, Ledger, cache_key
-from olaf.critic.intent import Intent, Scene, intent_from_simulated, mentioned, move_index, resolve_motion
+from olaf.critic.intent import Intent, intent_from_simulated, mentioned, move_index, resolve_motion
 from olaf.critic.proposals import Proposal, gripper_value
+from olaf.critic.scene import Scene
 from olaf.errors import OlafError
 
 
@@ -146,3 +147,20 @@ def oracle_decision(query: Query) -> Decision:
     """What the oracle chooses for a query (for critic-eval)."""
     return GroundedCritic(OracleReader(reference=True), Proposal()).decide(query)
 
+
+def grounded_critic(reader: Reader, proposal: Proposal, cache: Cache, options: dict[str, Any]) -> GroundedCritic:
+    if options:
+        raise OlafError(f"the {reader.name} critic takes no options, got {sorted(options)}")
+    return GroundedCritic(reader, proposal, cache=cache)
+
+
+def keyword_critic(proposal: Proposal, protocol: str, cache: Cache, temperature: float,
+                   options: dict[str, Any]) -> GroundedCritic:
+    """The critic registry's ``keyword`` entry (a rule parser, a baseline)."""
+    return grounded_critic(KeywordReader(), proposal, cache, options)
+
+
+def oracle_critic(proposal: Proposal, protocol: str, cache: Cache, temperature: float,
+                  options: dict[str, Any]) -> GroundedCritic:
+    """The critic registry's ``oracle`` entry (the simulated user's privileged intent, a ceiling)."""
+    return grounded_critic(OracleReader(), proposal, cache, options)

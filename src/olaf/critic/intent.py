@@ -9,9 +9,11 @@ the axis along which the can is farthest, seen from the gripper).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import numpy as np
+
+from olaf.critic.scene import Scene
 
 # The robot's frame: x forward (away from its base), y to its left, z up; yaw counterclockwise
 # seen from above.
@@ -50,38 +52,6 @@ class Intent:
 
     def to_dict(self) -> dict:
         return asdict(self)
-
-
-@dataclass
-class Scene:
-    """What a critic knows about the state, from the textualized state (centimetres, degrees):
-    the gripper's position and yaw, the named positions (and yaws) in the scene, the task stage,
-    the object that stage is about and what it is for, and whether the robot holds the object."""
-
-    robot_pos: np.ndarray
-    robot_yaw: float
-    landmarks: dict[str, np.ndarray] = field(default_factory=dict)
-    yaws: dict[str, float] = field(default_factory=dict)
-    aliases: dict[str, str] = field(default_factory=dict)
-    stage: str = ""
-    stage_target: str | None = None
-    stage_purpose: str = ""
-    holding: bool = False
-
-    def landmark(self, name: str | None) -> str | None:
-        """The scene's name for an object mentioned as ``name`` (aliases and plural-insensitive)."""
-        if not name:
-            return None
-        name = name.lower().strip()
-        for candidate in (name, name.rstrip("s"), self.aliases.get(name), self.aliases.get(name.rstrip("s"))):
-            if candidate and candidate in self.landmarks:
-                return candidate
-        return None
-
-    def nouns(self) -> list[str]:
-        """Every name an object can be called by, longest first (for matching in text)."""
-        return sorted({*self.landmarks, *(a for a, t in self.aliases.items() if t in self.landmarks)},
-                      key=lambda n: (-len(n), n))
 
 
 def mentioned(text: str, scene: Scene) -> str | None:

@@ -21,14 +21,12 @@ import time
 from typing import Any
 
 from olaf.critic.backends import Completion, OpenAIBackend, TransportError
-from olaf.critic.base import Decision, Query
+from olaf.critic.base import DEFAULT_PROTOCOL, DEFAULT_TEMPERATURE, PROTOCOLS, Decision, Query
 from olaf.critic.cache import Cache, Ledger, cache_key
 from olaf.critic.intent import ONEDIM_MOVES
 from olaf.critic.prompts import Prompts
 from olaf.critic.proposals import Proposal
 from olaf.errors import OlafError
-
-PROTOCOLS = ("cot+summary", "structured")
 
 
 class InvalidAnswer(ValueError):
@@ -93,8 +91,8 @@ def parse_action(text: str) -> list[int]:
 class LLMCritic:
     name = "openai"
 
-    def __init__(self, backend: OpenAIBackend, proposal: Proposal, protocol: str = "cot+summary",
-                 temperature: float = 0.5, format_retries: int = 3, cache: Cache | None = None,
+    def __init__(self, backend: OpenAIBackend, proposal: Proposal, protocol: str = DEFAULT_PROTOCOL,
+                 temperature: float = DEFAULT_TEMPERATURE, format_retries: int = 3, cache: Cache | None = None,
                  prompts: Prompts | None = None) -> None:
         if protocol not in PROTOCOLS:
             raise OlafError(f"unknown answer protocol {protocol!r}; known: {', '.join(PROTOCOLS)}")
@@ -233,3 +231,16 @@ class LLMCritic:
 def _schema_format(schema: dict) -> dict:
     return {"type": "json_schema", "json_schema": {"name": "relabel", "strict": True, "schema": schema}}
 
+
+def openai_critic(proposal: Proposal, protocol: str, cache: Cache, temperature: float,
+                  options: dict[str, Any]) -> LLMCritic:
+    """The critic registry's ``openai`` entry: the paper's prompts over an OpenAI-compatible endpoint.
+    ``options`` go to the backend (base_url, model, api_key_env, timeout, max_retries, backoff,
+    max_tokens, extra_body)."""
+    from olaf.critic.backends import OpenAIBackend
+
+    try:
+        backend = OpenAIBackend(**options)
+    except TypeError as exc:
+        raise OlafError(f"bad option for the openai critic: {exc}") from None
+    return LLMCritic(backend, proposal, protocol=protocol, temperature=temperature, cache=cache)

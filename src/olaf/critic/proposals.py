@@ -22,6 +22,7 @@ from olaf.errors import OlafError
 PROMPT_SCALE = 100
 PROPOSALS = ("onedim+original", "onedim", "llm-gives", "llm-edits")
 DEFAULT_PROPOSAL = "onedim+original"
+DEFAULT_SCALE = 0.2  # the paper's unit move, in action units
 
 
 def check_proposal(name: str) -> str:
@@ -46,7 +47,7 @@ def gripper_value(grip: str, original: np.ndarray) -> float:
 @dataclass(frozen=True)
 class Proposal:
     method: str = DEFAULT_PROPOSAL
-    scale: float = 0.2
+    scale: float = DEFAULT_SCALE
 
     def __post_init__(self) -> None:
         check_proposal(self.method)

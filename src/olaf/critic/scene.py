@@ -1,15 +1,46 @@
-"""Scenes and queries from a task environment (or from a textualized state alone)."""
+"""What a critic knows about a state: the :class:`Scene`, parsed from the textualized state (or a task environment)."""
 
 from __future__ import annotations
 
 import re
-from typing import Any
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from olaf.critic.base import Query
-from olaf.critic.intent import Scene
 from olaf.envs.base import TaskEnv
+
+
+@dataclass
+class Scene:
+    """What a critic knows about the state, from the textualized state (centimetres, degrees):
+    the gripper's position and yaw, the named positions (and yaws) in the scene, the task stage,
+    the object that stage is about and what it is for, and whether the robot holds the object."""
+
+    robot_pos: np.ndarray
+    robot_yaw: float
+    landmarks: dict[str, np.ndarray] = field(default_factory=dict)
+    yaws: dict[str, float] = field(default_factory=dict)
+    aliases: dict[str, str] = field(default_factory=dict)
+    stage: str = ""
+    stage_target: str | None = None
+    stage_purpose: str = ""
+    holding: bool = False
+
+    def landmark(self, name: str | None) -> str | None:
+        """The scene's name for an object mentioned as ``name`` (aliases and plural-insensitive)."""
+        if not name:
+            return None
+        name = name.lower().strip()
+        for candidate in (name, name.rstrip("s"), self.aliases.get(name), self.aliases.get(name.rstrip("s"))):
+            if candidate and candidate in self.landmarks:
+                return candidate
+        return None
+
+    def nouns(self) -> list[str]:
+        """Every name an object can be called by, longest first (for matching in text)."""
+        return sorted({*self.landmarks, *(a for a, t in self.aliases.items() if t in self.landmarks)},
+                      key=lambda n: (-len(n), n))
+
 
 _LINE = re.compile(r"^\s*(?P<name>[^:]+):\s*\[(?P<values>[^\]]*)\]\s*$")
 
@@ -53,12 +84,3 @@ def scene_of(env: TaskEnv) -> Scene:
     target, purpose = env.stage_goals.get(stage, (None, ""))
     return scene_from_state({k: [float(v) for v in vals] for k, vals in env.textual_state().items()},
                             env.landmark_aliases, stage, target, env.holding(), purpose)
-
-
-def query_at(env: TaskEnv, state: np.ndarray, correction: str, original: np.ndarray, kind: str = "long",
-             privileged: dict[str, Any] | None = None) -> Query:
-    """The query for the simulator state ``state`` (restored into ``env``)."""
-    env.set_state(state)
-    return Query(task=env.name, task_text=env.task_text(), state_text=env.state_text(), scene=scene_of(env),
-                 correction=correction, original=np.asarray(original, dtype=np.float64), kind=kind,
-                 privileged=privileged)

@@ -7,9 +7,8 @@ robomimic's part (readable by robomimic as it is)::
         obs/<key>, next_obs/<key>, actions (T, 7), rewards (T,), dones (T,), states (T, S)
 
 olaf's part: root attr ``olaf_schema_version``; per episode ``action_modes`` (T,) int8 with
-:class:`ActionMode` values, and episode attrs (seed, success, source, ...). Later stages add
-per-step labels (``intv_labels``, :class:`IntvLabel`) and a ``corrections`` group with one row
-per stop (:data:`CORRECTION_FIELDS`).
+:class:`ActionMode` values, and episode attrs (seed, success, source, ...). Interaction data adds
+per-step labels and a corrections table (their rules live in :mod:`olaf.data.interactions`).
 """
 
 from __future__ import annotations
@@ -19,6 +18,7 @@ from enum import IntEnum
 SCHEMA_VERSION = 1
 SCHEMA_ATTR = "olaf_schema_version"
 EPISODE_PREFIX = "demo_"
+ACTION_DIM = 7  # [dx, dy, dz, droll, dpitch, dyaw, grip]
 REQUIRED_EPISODE_KEYS = ("obs", "next_obs", "actions", "rewards", "dones", "states", "action_modes")
 
 
@@ -31,24 +31,6 @@ class ActionMode(IntEnum):
 
 
 ACTION_MODE_VALUES = frozenset(int(mode) for mode in ActionMode)
-
-
-class IntvLabel(IntEnum):
-    """Per-step ``intv_labels``, as Sirius labels them: the K robot steps before each stop are
-    pre-intervention (the region OLAF relabels and Sirius down-weights)."""
-
-    DEMO = -1
-    ROBOT = 0
-    INTERVENTION = 1
-    PRE_INTERVENTION = -10
-
-
-INTV_LABEL_VALUES = frozenset(int(label) for label in IntvLabel)
-INTV_LABELS_KEY = "intv_labels"
-CORRECTIONS_KEY = "corrections"
-# One row per stop: the step the robot was stopped at (the state the correction is about), the
-# correction as given, its kind, the detected mistake and what the user meant (JSON).
-CORRECTION_FIELDS = ("step", "text", "kind", "mistake", "intent", "onset", "delay")
 
 
 def episode_name(index: int) -> str:

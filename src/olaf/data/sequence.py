@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 
 from olaf.data.hdf5 import env_args_of, episode_names, open_dataset
-from olaf.data.schema import INTV_LABELS_KEY, ActionMode, IntvLabel
+from olaf.data.interactions import INTV_LABELS_KEY, STATUS_KEY, IntvLabel, RelabelStatus
+from olaf.data.schema import ActionMode
 from olaf.errors import DatasetError
 
 WEIGHTS_KEY = "weights"
-STATUS_KEY = "relabel_status"  # written by olaf.relabel: 1 relabeled, 0 untouched, -1 failed
 
 
 def step_labels(group) -> np.ndarray:
@@ -69,7 +69,7 @@ class SequenceDataset:
                     weights.append(np.asarray(w, dtype=np.float64) * scale)
                     labels.append(step_labels(group))
                     status.append(group[STATUS_KEY][()].astype(np.int64) if STATUS_KEY in group
-                                  else np.zeros(n, dtype=np.int64))
+                                  else np.full(n, int(RelabelStatus.UNTOUCHED), dtype=np.int64))
                     starts.append(np.full(n, offset))
                     offset += n
         if offset == 0:

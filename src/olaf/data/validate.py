@@ -10,20 +10,17 @@ import h5py
 import numpy as np
 
 from olaf.data.hdf5 import open_dataset
+from olaf.data.interactions import CORRECTION_FIELDS, CORRECTIONS_KEY, INTV_LABEL_VALUES, INTV_LABELS_KEY
 from olaf.data.schema import (
+    ACTION_DIM,
     ACTION_MODE_VALUES,
-    CORRECTION_FIELDS,
-    CORRECTIONS_KEY,
     EPISODE_PREFIX,
-    INTV_LABEL_VALUES,
-    INTV_LABELS_KEY,
     REQUIRED_EPISODE_KEYS,
     SCHEMA_ATTR,
     SCHEMA_VERSION,
 )
 from olaf.errors import DatasetError
 
-ACTION_DIM = 7
 MAX_PROBLEMS = 20
 
 

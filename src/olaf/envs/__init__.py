@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 from olaf.registry import Registry
 
 if TYPE_CHECKING:
-    from olaf.envs.base import EnvConfig, TaskEnv
+    from olaf.envs.base import EnvConfig, PretrainDefaults, TaskEnv
     from olaf.envs.expert import ExpertConfig, ScriptedExpert
 
 TASKS = Registry(
@@ -37,6 +37,24 @@ def make_env(task: str | EnvConfig, **overrides: Any) -> TaskEnv:
 
     config = task if isinstance(task, EnvConfig) else EnvConfig(task=TASKS.check(task), **overrides)
     return TASKS.load(config.task)(config)
+
+
+def env_from_args(env_args: dict[str, Any], where: str, cameras: bool = False) -> TaskEnv:
+    """The task environment a dataset was recorded in (its ``env_args``), low-dim unless ``cameras``."""
+    from olaf.envs.base import EnvConfig
+    from olaf.errors import DatasetError
+
+    olaf = env_args.get("olaf") or {}
+    if "config" not in olaf:
+        raise DatasetError(f"{where}: env_args has no olaf task config (not written by olaf?)")
+    return make_env(EnvConfig(**{**olaf["config"], "cameras": cameras}))
+
+
+def pretrain_defaults(task: str, **overrides: Any) -> PretrainDefaults:
+    """A task's calibrated pretraining settings (demos, policy, schedule), with ``overrides`` replaced."""
+    from dataclasses import replace
+
+    return replace(TASKS.load(task).pretrain, **overrides)
 
 
 def make_expert(env: TaskEnv, config: ExpertConfig | None = None, seed: int = 0) -> ScriptedExpert:

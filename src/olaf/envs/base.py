@@ -17,11 +17,11 @@ from typing import Any, ClassVar
 import numpy as np
 
 from olaf.config import strict_from_dict
+from olaf.data.schema import ACTION_DIM
 from olaf.envs import geometry
 from olaf.envs.robosuite_import import basic_panda_controller, robosuite
 from olaf.errors import OlafError
 
-ACTION_DIM = 7
 LOW_DIM_KEYS = ("robot0_eef_pos", "robot0_eef_quat", "robot0_gripper_qpos", "object")
 CAMERAS = ("agentview", "robot0_eye_in_hand")
 IMAGE_KEYS = tuple(f"{camera}_image" for camera in CAMERAS)

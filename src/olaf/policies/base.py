@@ -11,10 +11,10 @@ import torch
 from torch import nn
 
 from olaf.config import strict_from_dict
+from olaf.data.schema import ACTION_DIM
 from olaf.policies.gmm import GMMHead
 from olaf.policies.resnet import ImageEncoder
 
-ACTION_DIM = 7
 DEFAULT_OBS_KEYS = ("robot0_eef_pos", "robot0_eef_quat", "robot0_gripper_qpos", "object")
 
 

@@ -22,10 +22,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from olaf.data.schema import IntvLabel
+from olaf.data.interactions import IntvLabel, RelabelStatus
 from olaf.errors import OlafError
 
-RELABELED, FAILED = 1, -1  # relabel_status values (olaf.relabel)
+RELABELED, FAILED = int(RelabelStatus.RELABELED), int(RelabelStatus.FAILED)
 DEMO, ROBOT, INTV, PRE = (int(IntvLabel.DEMO), int(IntvLabel.ROBOT), int(IntvLabel.INTERVENTION),
                           int(IntvLabel.PRE_INTERVENTION))
 

@@ -18,22 +18,24 @@ from typing import Any
 from tqdm import tqdm
 
 from olaf.errors import OlafError
+from olaf.evaluate import Rollouts
 from olaf.registry import Registry
 
-EXECUTORS = Registry("executor", {"local": "olaf.executors:LocalExecutor", "ray": "olaf.executors:RayExecutor"})
+EXECUTORS = Registry("executor", {"local": "olaf.experiments.executors:LocalExecutor",
+                                  "ray": "olaf.experiments.executors:RayExecutor"})
 RAY_EVAL_CHUNKS = 4  # Ray tasks per evaluation
 
 
 def _guarded(fn: Callable[..., dict[str, Any]], config: dict[str, Any], out: str, job: Any, progress: bool,
-             setup: Callable[[], None] | None = None) -> dict[str, Any]:
-    """Run a job; an error comes back as a result (with its message), not as a dead pool."""
+             setup: Callable[[], Rollouts] | None = None) -> dict[str, Any]:
+    """Run a job as ``fn(config, out, job, progress, rollouts)``, rollouts from ``setup`` (default: in
+    this process); an error comes back as a result (with its message), not as a dead pool."""
     import torch
 
     torch.set_num_threads(1)
-    if setup is not None:
-        setup()
+    rollouts = setup() if setup is not None else Rollouts()
     try:
-        return fn(config, out, job, progress)
+        return fn(config, out, job, progress, rollouts)
     except KeyboardInterrupt:
         raise
     except Exception as exc:  # noqa: BLE001 - reported with the job's name after the phase
@@ -155,16 +157,13 @@ class LocalExecutor:
         scheduler.finish()
 
 
-def _ray_setup() -> None:
+def _ray_setup() -> Rollouts:
     """Inside a Ray task: evaluation rollouts become Ray tasks too."""
     import ray
 
-    from olaf import stages
-    from olaf.evaluate import set_rollout_map
-
     remote = ray.remote(num_cpus=1)(_ray_rollouts)
-    stages.EVAL_WORKERS = RAY_EVAL_CHUNKS
-    set_rollout_map(lambda worker, jobs: ray.get([remote.remote(worker, job) for job in jobs]), backend="ray")
+    return Rollouts(RAY_EVAL_CHUNKS, lambda worker, jobs: ray.get([remote.remote(worker, job) for job in jobs]),
+                    backend="ray")
 
 
 def _ray_rollouts(worker: Callable[[tuple], Any], job: tuple) -> Any:

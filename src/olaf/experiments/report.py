@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -10,21 +9,25 @@ import numpy as np
 
 from olaf.errors import OlafError
 from olaf.evaluate import mean_std
-from olaf.experiment import ExperimentConfig, plan, read_done, write_json
-from olaf.files import atomic_write
+from olaf.experiments.config import ExperimentConfig
+from olaf.experiments.layout import Layout
+from olaf.experiments.plan import plan
+from olaf.files import atomic_write, write_json
+
+PRETRAINED_ROW = "Pretrained policy"
 
 
-def collect_results(config: ExperimentConfig, out: Path) -> dict[str, Any]:
+def collect_results(config: ExperimentConfig, layout: Layout) -> dict[str, Any]:
     """Every finished stage's numbers, and per (task, method) the mean and std over seeds."""
     stages = plan(config)
-    done = {s.label: read_done(out, s) for s in stages}
+    done = {s.label: layout.read_done(s) for s in stages}
     missing = [label for label, d in done.items() if d is None]
     finished = [s for s in stages if done[s.label] is not None]
     cells = [done[s.label] for s in finished if s.kind == "cell"]
     pretrained = {(s.task, s.seed): done[s.label]["success_rate"] for s in finished if s.kind == "pretrain"}
     summary: dict[str, dict[str, Any]] = {}
     for task in config.tasks:
-        rows = {"Pretrained policy": [pretrained[(task, seed)] for seed in config.seeds if (task, seed) in pretrained]}
+        rows = {PRETRAINED_ROW: [pretrained[(task, seed)] for seed in config.seeds if (task, seed) in pretrained]}
         for method in config.methods:
             rows[method.name] = [c["best_success_rate"] for c in cells
                                  if c["task"] == task and c["method"] == method.name]
@@ -59,7 +62,7 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
               f"({config.pretrain_eval_n} rollouts).", ""]
     lines += ["| Method | " + " | ".join(t.capitalize() for t in tasks) + " |",
               "|---|" + "---|" * len(tasks)]
-    names = ["Pretrained policy"] + [m.name for m in config.methods]
+    names = [PRETRAINED_ROW] + [m.name for m in config.methods]
     for name in names:
         row = []
         for task in tasks:
@@ -99,7 +102,7 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot_curves(config: ExperimentConfig, results: dict[str, Any], out: Path) -> list[Path]:
+def plot_curves(config: ExperimentConfig, results: dict[str, Any], layout: Layout) -> list[Path]:
     """One PNG per task: success rate against epoch, mean over seeds with a band of one std."""
     try:
         import matplotlib
@@ -112,10 +115,10 @@ def plot_curves(config: ExperimentConfig, results: dict[str, Any], out: Path) ->
     for task in config.tasks:
         fig, (ax, bars) = plt.subplots(1, 2, figsize=(11, 4.2), dpi=120, gridspec_kw={"width_ratios": [3, 2]})
         summary = results["summary"][task]
-        pretrained = summary["Pretrained policy"]
+        pretrained = summary[PRETRAINED_ROW]
         if pretrained["rates"]:
-            ax.axhline(100 * pretrained["mean"], color="gray", linestyle="--", label="Pretrained policy")
-        names = ["Pretrained policy"]
+            ax.axhline(100 * pretrained["mean"], color="gray", linestyle="--", label=PRETRAINED_ROW)
+        names = [PRETRAINED_ROW]
         for method in config.methods:
             curves = [c["curve"] for c in results["cells"] if c["task"] == task and c["method"] == method.name]
             if not curves:
@@ -146,25 +149,19 @@ def plot_curves(config: ExperimentConfig, results: dict[str, Any], out: Path) ->
         bars.grid(alpha=0.3, axis="y")
         fig.suptitle(config.name, fontsize=10)
         fig.tight_layout()
-        path = out / f"curves_{task}.png"
+        path = layout.curves(task)
         fig.savefig(path)
         plt.close(fig)
         paths.append(path)
     return paths
 
 
-def write_report(config: ExperimentConfig, out: Path, wall_seconds: float = 0.0) -> dict[str, Any]:
-    results = collect_results(config, out)
+def write_report(config: ExperimentConfig, layout: Layout, wall_seconds: float = 0.0) -> dict[str, Any]:
+    """``results.json``, ``results.md`` and the curves, from whatever has finished."""
+    results = collect_results(config, layout)
     results["wall_seconds"] = wall_seconds
-    results["plots"] = [str(p) for p in plot_curves(config, results, out)]
-    write_json(out / "results.json", results)
-    with atomic_write(out / "results.md") as tmp:
+    results["plots"] = [str(p) for p in plot_curves(config, results, layout)]
+    write_json(layout.results_json, results)
+    with atomic_write(layout.results_md) as tmp:
         tmp.write_text(markdown(config, results))
     return results
-
-
-def load_results(out: Path) -> dict[str, Any]:
-    path = out / "results.json"
-    if not path.exists():
-        raise OlafError(f"{out} has no results.json (run `olaf experiment` into it first)")
-    return json.loads(path.read_text())

@@ -17,11 +17,12 @@ from typing import Any
 from tqdm import tqdm
 
 from olaf.critic import make_critic
-from olaf.critic.base import Query
+from olaf.critic.base import DEFAULT_PROTOCOL, Query, stop_query
 from olaf.critic.grounded import oracle_decision
 from olaf.critic.proposals import Proposal
-from olaf.critic.scene import query_at
-from olaf.data.hdf5 import episode_names, open_dataset, read_episode
+from olaf.data.hdf5 import env_args_of, episode_names, open_dataset, read_episode
+from olaf.data.interactions import dataset_k, stops_of
+from olaf.envs import env_from_args
 from olaf.errors import OlafError
 
 
@@ -68,13 +69,11 @@ class CriticReport:
 def load_queries(paths: list[str | Path], limit: int | None = None) -> list[tuple[Query, str]]:
     """(query at the stop, mistake) for every stop of the interaction datasets (at most ``limit``
     from each)."""
-    from olaf.relabel import dataset_k, env_for, region, stops_of
-
     out = []
     for path in paths:
         taken = 0
         with open_dataset(path) as f:
-            env, k = env_for(f), dataset_k(f)
+            env, k = env_from_args(env_args_of(f), str(path)), dataset_k(f)
             try:
                 for name in episode_names(f):
                     if limit is not None and taken >= limit:
@@ -85,10 +84,7 @@ def load_queries(paths: list[str | Path], limit: int | None = None) -> list[tupl
                         if not stop["intent"]:
                             raise OlafError(f"{path}:{name}: a stop without the simulated user's intent; critic-eval "
                                             "needs simulated-user data")
-                        steps = region(episode, stop["step"], k)
-                        last = steps[-1] if steps else max(stop["step"] - 1, 0)
-                        query = query_at(env, stop["state"], stop["text"], episode.actions[last], stop["kind"],
-                                         stop["intent"])
+                        query = stop_query(env, episode, stop, k, stop["text"])
                         out.append((query, stop["mistake"]))
             finally:
                 env.close()
@@ -97,7 +93,7 @@ def load_queries(paths: list[str | Path], limit: int | None = None) -> list[tupl
 
 def evaluate_critic(name: str, queries: list[tuple[Query, str]], proposal: Proposal | None = None,
                     cache_dir: str | Path | None = None, options: dict | None = None, progress: bool = True,
-                    no_feedback: bool = False, protocol: str = "cot+summary") -> CriticReport:
+                    no_feedback: bool = False, protocol: str = DEFAULT_PROTOCOL) -> CriticReport:
     proposal = proposal or Proposal()
     critic = make_critic(name, proposal, protocol=protocol, cache_dir=cache_dir, options=options)
     report = CriticReport(critic=name + (" (no feedback)" if no_feedback else ""))

@@ -1,0 +1,159 @@
+"""An experiment's config: the grid (tasks x methods x seeds) and how each stage is run.
+
+A method (a table row) names its interaction data (feedback kind, intervention), whether and how
+it is relabeled (:class:`olaf.relabel.RelabelConfig`, the same settings ``olaf relabel`` takes)
+and its weighting scheme. Configs are JSON: presets ship in ``olaf/presets``; unknown keys are
+errors.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import asdict, dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from olaf.config import strict_from_dict
+from olaf.critic import CRITICS, DEFAULT_CRITIC
+from olaf.critic.proposals import Proposal
+from olaf.data.interactions import DEFAULT_K
+from olaf.envs import TASKS
+from olaf.errors import OlafError
+from olaf.policies.weighting import check_scheme
+from olaf.relabel import RelabelConfig
+from olaf.seeds import check_pipeline_seed
+from olaf.users.base import FEEDBACK_KINDS
+
+INITS = ("scratch", "pretrained")
+PRESETS = ("table1", "table2", "table4", "table5", "demo", "tiny")
+
+
+def slug(name: str) -> str:
+    return re.sub(r"[^a-z0-9]+", "-", name.lower()).strip("-")
+
+
+@dataclass
+class MethodSpec:
+    """One row of a table: which interaction data, whether it is relabeled, how it is weighted."""
+
+    name: str
+    scheme: str = "uniform"
+    scheme_options: dict[str, float] = field(default_factory=dict)
+    feedback: str = "long"  # the simulated user's feedback kind in the interactions
+    intervene: bool = False  # the user takes over after stopping (Table II)
+    relabel: RelabelConfig | None = None  # its critic None: the experiment's critic
+
+    def __post_init__(self) -> None:
+        if not self.name.strip():
+            raise ValueError("a method needs a name")
+        check_scheme(self.scheme)
+        if self.feedback not in FEEDBACK_KINDS:
+            raise ValueError(f"method {self.name!r}: feedback must be one of {FEEDBACK_KINDS}, got {self.feedback!r}")
+        if isinstance(self.relabel, dict):
+            try:
+                self.relabel = strict_from_dict(RelabelConfig, self.relabel)
+            except (ValueError, OlafError) as exc:
+                raise ValueError(f"method {self.name!r}: relabel: {exc}") from None
+
+    @property
+    def slug(self) -> str:
+        return slug(self.name)
+
+
+@dataclass
+class RetrainSpec:
+    epochs: int | None = None  # None: the task's pretraining schedule
+    steps_per_epoch: int | None = None
+    eval_every: int = 10
+    eval_n: int = 50
+    init: str = "scratch"  # or "pretrained": fine-tune the pretrained policy
+
+    def __post_init__(self) -> None:
+        if self.init not in INITS:
+            raise ValueError(f"retrain.init must be one of {INITS}, got {self.init!r}")
+        for name in ("eval_every", "eval_n"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"retrain.{name} must be >= 1, got {getattr(self, name)}")
+
+
+@dataclass
+class ExperimentConfig:
+    name: str
+    tasks: list[str]
+    methods: list[MethodSpec]
+    seeds: list[int] = field(default_factory=lambda: [0, 1, 2])
+    description: str = ""
+    critic: str = DEFAULT_CRITIC
+    critic_options: dict[str, Any] = field(default_factory=dict)
+    demos: int | None = None  # M; None: the task's calibrated default
+    interactions: int = 100  # N per (task, seed, feedback kind)
+    k: int = DEFAULT_K
+    rounds: int = 1  # >1: collect again with each method's updated policy
+    pretrain_eval_n: int = 50
+    retrain: RetrainSpec = field(default_factory=RetrainSpec)
+
+    def __post_init__(self) -> None:
+        if not self.tasks:
+            raise ValueError("tasks must name at least one task")
+        for task in self.tasks:
+            TASKS.check(task)
+        if not self.seeds or len(set(self.seeds)) != len(self.seeds):
+            raise ValueError(f"seeds must be distinct and non-empty, got {self.seeds}")
+        for seed in self.seeds:
+            check_pipeline_seed(seed)
+        CRITICS.check(self.critic)
+        self.methods = [strict_from_dict(MethodSpec, m) if isinstance(m, dict) else m for m in self.methods]
+        if isinstance(self.retrain, dict):
+            self.retrain = strict_from_dict(RetrainSpec, self.retrain)
+        if not self.methods:
+            raise ValueError("methods must list at least one method")
+        slugs = [m.slug for m in self.methods]
+        if len(set(slugs)) != len(slugs):
+            raise ValueError(f"method names must be distinct, got {[m.name for m in self.methods]}")
+        for name in ("interactions", "k", "rounds", "pretrain_eval_n"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        for method in self.methods:
+            settings = self.relabel_settings(method)
+            if settings is not None and settings.critic != "openai" and not Proposal(settings.proposal).chooses:
+                raise ValueError(f"method {method.name!r}: proposal {settings.proposal!r} needs an LLM that writes "
+                                 f"actions; set critic to 'openai' (the {settings.critic} critic "
+                                 "chooses among one-dimensional moves)")
+
+    def relabel_settings(self, method: MethodSpec) -> RelabelConfig | None:
+        """The method's relabel settings with its critic resolved (None: the method is not relabeled)."""
+        return None if method.relabel is None else method.relabel.resolved(self.critic)
+
+    def critic_options_for(self, critic: str) -> dict[str, Any]:
+        """The backend options a relabeling with ``critic`` gets (only the LLM critic takes any)."""
+        return self.critic_options if critic == "openai" else {}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ExperimentConfig:
+        return strict_from_dict(cls, data)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def load_config(source: str, overrides: dict[str, Any] | None = None) -> ExperimentConfig:
+    """A preset by name (``table1``...) or a JSON file; ``overrides`` replace top-level keys."""
+    if source in PRESETS:
+        text = resources.files("olaf").joinpath("presets", f"{source}.json").read_text()
+        where = f"preset {source}"
+    else:
+        path = Path(source)
+        if not path.is_file():
+            raise OlafError(f"{source}: no such config file, and not a preset (presets: {', '.join(PRESETS)})")
+        text, where = path.read_text(), str(path)
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise OlafError(f"{where}: not valid JSON ({exc})") from None
+    data.update(overrides or {})
+    try:
+        return ExperimentConfig.from_dict(data)
+    except (ValueError, TypeError, OlafError) as exc:
+        raise OlafError(f"{where}: {exc}") from None

@@ -1,0 +1,66 @@
+"""Run (or resume) an experiment: save its config, run the plan's stages on an executor, report.
+
+A stage with a marker is never recomputed; one without is redone from scratch, except training,
+which resumes from its ``last.pt``. Stages run as jobs on an executor (local processes by
+default, or a Ray cluster), each as soon as the stages it needs have finished.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import time
+from pathlib import Path
+from typing import Any
+
+from olaf.errors import OlafError
+from olaf.experiments.config import ExperimentConfig
+from olaf.experiments.executors import make_executor
+from olaf.experiments.layout import Layout
+from olaf.experiments.plan import plan
+from olaf.experiments.report import write_report
+from olaf.experiments.stages import run_stage
+from olaf.files import write_json
+
+
+def save_config(config: ExperimentConfig, layout: Layout) -> None:
+    """Write ``config.json``; a folder that has one must hold the same config (else start over elsewhere)."""
+    path = layout.config
+    current = json.loads(json.dumps(config.to_dict()))  # as JSON reads it back (tuples become lists)
+    if path.exists():
+        saved = json.loads(path.read_text())
+        if saved != current:
+            changed = sorted(k for k in set(saved) | set(current) if saved.get(k) != current.get(k))
+            raise OlafError(f"{path} holds a different experiment (keys {changed} differ); use another --out "
+                            "or pass --overwrite to start over")
+    write_json(path, current)
+
+
+def load_saved_config(out: str | Path) -> ExperimentConfig:
+    """The config an experiment folder was run with."""
+    layout = Layout(Path(out))
+    if not layout.config.exists():
+        raise OlafError(f"{out} is not an experiment folder (no config.json)")
+    return ExperimentConfig.from_dict(json.loads(layout.config.read_text()))
+
+
+def run_experiment(config: ExperimentConfig, out: str | Path, executor: str = "local", workers: int = 2,
+                   address: str | None = None, overwrite: bool = False, progress: bool = True) -> dict[str, Any]:
+    """Run (or resume) the whole grid in ``out``; returns the aggregated results."""
+    layout = Layout(Path(out))
+    if overwrite and layout.root.exists():
+        shutil.rmtree(layout.root)
+    layout.root.mkdir(parents=True, exist_ok=True)
+    save_config(config, layout)
+    start = time.time()
+    jobs = plan(config)
+    if progress:
+        cells = sum(job.kind == "cell" for job in jobs)
+        print(f"experiment {config.name}: {len(config.tasks)} task(s) x {len(config.methods)} method(s) x "
+              f"{len(config.seeds)} seed(s) = {cells} cells, {len(jobs)} jobs, on {executor} ({workers} workers)")
+    try:
+        with make_executor(executor, workers=workers, address=address) as pool:
+            pool.run(run_stage, config.to_dict(), str(layout.root), jobs, progress=progress)
+    finally:  # tables of whatever has finished, also after a failure or Ctrl-C
+        results = write_report(config, layout, wall_seconds=time.time() - start)
+    return results

@@ -1,0 +1,34 @@
+"""Retraining after interaction: one rule for how a policy is retrained on demos + interaction
+data, shared by the experiment stages and the page's relabel -> retrain -> evaluate button.
+
+The policy and schedule are the task's pretraining ones (``PretrainDefaults``), or, with
+``like``, the architecture and settings of an existing checkpoint (the page retrains the policy
+the person taught). Anything given explicitly overrides them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+
+from olaf.envs import pretrain_defaults
+from olaf.train import TrainConfig
+
+
+def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Path | None = None,
+                   epochs: int | None = None, steps_per_epoch: int | None = None, eval_every: int = 0,
+                   eval_n: int = 50, eval_workers: int = 1, scheme: str = "uniform",
+                   scheme_options: dict[str, float] | None = None, init: str | Path | None = None) -> TrainConfig:
+    """The training config for retraining on ``data`` (demos first, then interaction datasets)."""
+    settings = pretrain_defaults(task)
+    policy, preset, overrides = settings.policy, settings.preset, {}
+    if like is not None:
+        from olaf.policies.checkpoint import load_policy
+
+        model, _ = load_policy(like)
+        policy, preset, overrides = model.name, "cpu", asdict(model.config)
+    return TrainConfig(data=[str(d) for d in data], policy=policy, preset=preset, policy_overrides=overrides,
+                       seed=seed, epochs=epochs or settings.epochs,
+                       steps_per_epoch=steps_per_epoch or settings.steps_per_epoch, eval_every=eval_every,
+                       eval_n=eval_n, eval_workers=eval_workers, scheme=scheme,
+                       scheme_options=dict(scheme_options or {}), init=None if init is None else str(init))
