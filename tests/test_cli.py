@@ -54,3 +54,17 @@ def test_collect_demos_end_to_end(tmp_path: Path) -> None:
     assert result.returncode == 0, result.stderr
     assert "wrote 2 demos" in result.stdout
     assert _run("validate", str(out)).returncode == 0
+
+
+def test_eval_arguments_that_would_fail_after_the_run_fail_before_it(can_policy: Path, tmp_path: Path) -> None:
+    result = _run("eval", "--policy", str(can_policy), "--n", "1", "--json", str(tmp_path / "missing" / "r.json"))
+    assert result.returncode == 2 and "does not exist" in result.stderr and "Traceback" not in result.stderr
+    result = _run("eval", "--policy", str(can_policy), "--n", "1", "--videos", "-1")
+    assert result.returncode == 2 and "must be >= 0" in result.stderr
+
+
+def test_training_on_all_zero_weights_is_one_line(can_demos: Path, tmp_path: Path) -> None:
+    result = _run("train", "--data", str(can_demos), "--data-weight", "0", "--policy", "mlp-gmm", "--epochs", "1",
+                  "--steps-per-epoch", "1", "--out", str(tmp_path / "run"))
+    assert result.returncode == 2 and "every sample has weight 0" in result.stderr
+    assert "Traceback" not in result.stderr

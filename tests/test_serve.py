@@ -74,8 +74,8 @@ def test_browser_teach_session(can_policy: Path, can_demos: Path, tmp_path: Path
         until(lambda: status() == "waiting", "the page")
         browser.find_element(By.ID, "start").click()
         until(lambda: status() == "running" and step() >= 20, "the robot to run")
-        # a second client cannot take over the robot this page drives
-        code, reply = _post(base + "/api/stop", {})
+        # a second client cannot take over the robot this page drives (its Stop would be honoured)
+        code, reply = _post(base + "/api/release", {})
         assert code == 409 and "another connection drives" in reply["error"]
         ActionChains(browser).send_keys(" ").perform()  # the space bar stops the robot
         until(lambda: status() == "stopped", "the stop")
@@ -176,3 +176,99 @@ def test_page_pipeline_relabels_retrains_and_evaluates(can_policy: Path, can_dem
     finally:
         server.shutdown()
         thread.join(30)
+
+
+def _raw(base: str, path: str, body: bytes, headers: dict) -> tuple[int, dict]:
+    request = urllib.request.Request(base + path, data=body, method="POST", headers=headers)
+    try:
+        with urllib.request.urlopen(request, timeout=10) as response:
+            return response.status, json.loads(response.read())
+    except urllib.error.HTTPError as exc:
+        return exc.code, json.loads(exc.read())
+
+
+def test_hostile_requests_cost_neither_data_nor_control(can_policy: Path, tmp_path: Path,
+                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Bad characters, cross-site and rebinding requests, bad lengths, a watcher losing the Stop."""
+    import http.client
+
+    import olaf.serve
+
+    out = tmp_path / "h.hdf5"
+    base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(out), port=0, hz=0,
+                                              max_stops=1))
+    port = server.server_address[1]
+
+    def state(headers: dict | None = None) -> dict:
+        request = urllib.request.Request(base + "/api/state", headers=headers or {})
+        with urllib.request.urlopen(request, timeout=10) as response:
+            return json.loads(response.read())
+
+    def until(condition, seconds: float = 60) -> dict:
+        deadline = time.time() + seconds
+        while time.time() < deadline:
+            if condition(s := state()):
+                return s
+            time.sleep(0.05)
+        raise AssertionError(f"timed out; state {state()}")
+
+    try:
+        # a cross-site simple request (text/plain) and a foreign Origin cannot start the robot
+        assert _raw(base, "/api/start", b"{}", {"Content-Type": "text/plain"})[0] == 403
+        assert _raw(base, "/api/start", b"{}", {"Content-Type": "application/json",
+                                                "Origin": "http://evil.example"})[0] == 403
+        # DNS rebinding: a page served as evil.example reaching 127.0.0.1
+        connection = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
+        connection.request("GET", "/api/state", headers={"Host": "evil.example"})
+        assert connection.getresponse().status == 403
+        connection.close()
+        assert state()["status"] in ("idle", "waiting")
+        # lengths: negative and non-numeric Content-Length are refused at once
+        for length in ("-1", "abc"):
+            connection = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
+            connection.putrequest("POST", "/api/start")
+            connection.putheader("Content-Type", "application/json")
+            connection.putheader("Content-Length", length)
+            connection.endheaders()
+            assert connection.getresponse().status == 400
+            connection.close()
+        code, reply = _post(base + "/api/start", {}, {"Origin": f"http://127.0.0.1:{port}"})
+        assert code == 200
+        driver = {"X-Olaf-Driver": reply["driver"]}
+        until(lambda s: s["status"] == "running" and s["step"] >= 16)
+        # Stop from another page of the session is honoured, not refused
+        assert _post(base + "/api/stop", {}, {"X-Olaf-Driver": "someone-else"})[0] == 200
+        until(lambda s: s["status"] == "stopped")
+        assert _post(base + "/api/keys", {"pressed": 5}, driver)[0] == 400
+        for bad in ("move \u0000 left", "left \ud800", "a\x1bb"):
+            code, reply = _post(base + "/api/correct", {"text": bad}, driver)
+            assert code == 400 and "cannot be stored" in reply["error"], reply
+        assert state()["status"] == "stopped" and "error" not in state()["status"]
+        assert _post(base + "/api/correct", {"text": "Move to your left."}, driver)[0] == 200
+        until(lambda s: s["episodes"] == 1)
+        # a driver who only watches (polls) keeps the robot past the silence limit
+        monkeypatch.setattr(olaf.serve, "DRIVER_TIMEOUT", 0.5)
+        for _ in range(12):
+            state(driver)
+            time.sleep(0.1)
+        assert _post(base + "/api/start", {}, {"X-Olaf-Driver": "someone-else"})[0] == 409
+        assert _post(base + "/api/start", {}, driver)[0] == 200
+    finally:
+        server.shutdown()
+        thread.join(30)
+    episodes = list(iter_episodes(out))
+    assert len(episodes) == 1 and list(episodes[0][1].tables["corrections"]["text"]) == ["Move to your left."]
+
+
+def test_a_busy_port_fails_in_one_line_and_leaves_the_dataset_alone(can_policy: Path, tmp_path: Path) -> None:
+    import socket
+
+    out = tmp_path / "keep.hdf5"
+    out.write_bytes(b"an earlier session's data")
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen(1)
+        port = busy.getsockname()[1]
+        with pytest.raises(OlafError, match=f"cannot serve on 127.0.0.1:{port}"):
+            serve(ServeConfig(task="can", policy=str(can_policy), out=str(out), port=port, overwrite=True))
+    assert out.read_bytes() == b"an earlier session's data"

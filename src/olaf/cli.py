@@ -19,6 +19,26 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def _writable_file(text: str) -> str:
+    """An output file whose folder exists: checked before the run, not after it."""
+    from pathlib import Path
+
+    folder = Path(text).expanduser().resolve().parent
+    if not folder.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: folder {folder} does not exist")
+    return text
+
+
 def _cmd_collect_demos(args: argparse.Namespace) -> int:
     from olaf.collect import CollectConfig, collect_demos
 
@@ -280,8 +300,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=EVAL_SEED_BASE, help="first rollout seed (default %(default)s)")
     p.add_argument("--workers", type=_positive_int, default=1, help="rollout processes")
     p.add_argument("--video", metavar="DIR", help="write MP4s of the first rollouts to DIR")
-    p.add_argument("--videos", type=int, default=3, help="how many rollouts to record (default 3)")
-    p.add_argument("--json", metavar="FILE", help="also write the result as JSON")
+    p.add_argument("--videos", type=_non_negative_int, default=3, help="how many rollouts to record (default 3)")
+    p.add_argument("--json", metavar="FILE", type=_writable_file, help="also write the result as JSON")
     p.add_argument("--threads", type=_positive_int, default=1, help="torch threads (default 1)")
     p.set_defaults(func=_cmd_eval)
 
@@ -351,7 +371,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("interactions", nargs="+", help="interaction datasets from the simulated user")
     p.add_argument("--critic", action="append", choices=CRITICS,
                    help=f"critic to score (repeat; default {DEFAULT_CRITIC})")
-    p.add_argument("--json", help="write the full report here")
+    p.add_argument("--json", type=_writable_file, help="write the full report here")
     p.add_argument("--limit", type=_positive_int, help="score at most this many stops of each dataset")
     p.add_argument("--protocol", default=relabel_defaults.protocol, choices=PROTOCOLS,
                    help="LLM answer protocol (openai; default %(default)s)")

@@ -46,6 +46,7 @@ from olaf.users.human import Controls, HumanUser, Quit
 
 PAGE = Path(__file__).with_name("web") / "index.html"
 DRIVER_TIMEOUT = 60.0
+LOOPBACK_NAMES = ("127.0.0.1", "localhost", "::1")
 MAX_BODY = 4096
 
 
@@ -163,6 +164,8 @@ class Session:
 
     def state(self, driver: str | None) -> dict[str, Any]:
         with self._lock:
+            if driver and driver == self.driver:
+                self.driver_seen = time.monotonic()  # a driver who only watches is still driving
             other = bool(self.driver and driver != self.driver
                          and time.monotonic() - self.driver_seen < DRIVER_TIMEOUT)
             frame = self.frame_id
@@ -242,9 +245,27 @@ def make_handler(session: Session, token: str | None):
             given = given or query.get("token", [""])[0]
             return hmac.compare_digest(given.encode(), token.encode())
 
+        def _foreign(self, method: str) -> str | None:
+            """Why a request may come from another site (None: it does not). On loopback the Host
+            must be a loopback name (DNS rebinding); a state-changing request must be JSON (a
+            cross-site form or text/plain post cannot be) and, if it has an Origin, from this host."""
+            host = self.headers.get("Host", "")
+            if token is None and urlparse(f"//{host}").hostname not in LOOPBACK_NAMES:
+                return f"Host {host!r} is not this server"
+            if method == "POST":
+                if self.headers.get("Content-Type", "").split(";")[0].strip().lower() != "application/json":
+                    return "state-changing requests must be application/json"
+                origin = self.headers.get("Origin")
+                if origin is not None and urlparse(origin).netloc != host:
+                    return f"Origin {origin!r} is not this page"
+            return None
+
         def _route(self, method: str) -> None:
             url = urlparse(self.path)
             query = parse_qs(url.query)
+            foreign = self._foreign(method)
+            if foreign:
+                return self._json(403, {"error": foreign})
             if not self._authorized(query):
                 return self._json(401, {"error": "missing or wrong token"})
             driver = self.headers.get("X-Olaf-Driver") or None
@@ -261,7 +282,12 @@ def make_handler(session: Session, token: str | None):
                         return self._json(404, {"error": "no such video"})
                     return self._send(200, path.read_bytes(), "video/mp4")
                 return self._json(404, {"error": f"no such page {url.path}"})
-            length = int(self.headers.get("Content-Length") or 0)
+            try:
+                length = int(self.headers.get("Content-Length") or 0)
+            except ValueError:
+                length = -1
+            if length < 0:
+                return self._json(400, {"error": "Content-Length must be a whole number >= 0"})
             if length > MAX_BODY:
                 return self._json(413, {"error": f"request body over {MAX_BODY} bytes"})
             try:
@@ -274,15 +300,19 @@ def make_handler(session: Session, token: str | None):
                        "/api/stop": lambda: session.controls.stop(),
                        "/api/correct": lambda: session.controls.correct(body.get("text", ""),
                                                                          bool(body.get("take_over"))),
-                       "/api/keys": lambda: session.controls.keys(list(body.get("pressed", [])),
+                       "/api/keys": lambda: session.controls.keys(body.get("pressed", []),
                                                                   body.get("gripper_closed")),
                        "/api/release": lambda: session.controls.release(),
                        "/api/pipeline": session.run_pipeline}
             if url.path not in actions:
                 return self._json(404, {"error": f"no such action {url.path}"})
             try:
-                driver = session.claim(driver)
-                actions[url.path]()
+                try:
+                    driver = session.claim(driver)
+                except PermissionError:
+                    if url.path != "/api/stop":
+                        raise
+                actions[url.path]()  # Stop is honoured from any page of the session, driver or not
             except PermissionError as exc:
                 return self._json(409, {"error": str(exc)})
             except OlafError as exc:
@@ -302,12 +332,25 @@ def serve(config: ServeConfig, ready: threading.Event | None = None) -> None:
     token = config.token or os.environ.get("OLAF_SERVE_TOKEN") or None
     if not is_loopback(config.host) and not token:
         raise OlafError(f"serving on {config.host} (not loopback) needs a token: --token or OLAF_SERVE_TOKEN")
-    session = Session(config)
+    # Bind first: a busy port must fail before the output is opened (or an existing one replaced).
+    httpd = ThreadingHTTPServer((config.host, config.port), BaseHTTPRequestHandler, bind_and_activate=False)
+    try:
+        httpd.server_bind()
+        httpd.server_activate()
+    except OSError as exc:
+        httpd.server_close()
+        raise OlafError(f"cannot serve on {config.host}:{config.port}: {exc.strerror or exc}") from None
+    try:
+        session = Session(config)
+    except BaseException:
+        httpd.server_close()
+        raise
     session.thread.start()
     session.built.wait()
     if session.error:
+        httpd.server_close()
         raise OlafError(session.error)
-    httpd = ThreadingHTTPServer((config.host, config.port), make_handler(session, token))
+    httpd.RequestHandlerClass = make_handler(session, token)
     url = f"http://{config.host}:{httpd.server_address[1]}/"
     print(f"olaf serve: {url}{'?token=...' if token else ''}  (Ctrl-C to stop; episodes go to {session.out})",
           flush=True)

@@ -165,6 +165,10 @@ def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite:
     if init is not None and info.task != data.task:
         raise OlafError(f"init checkpoint {config.init} is for task {info.task!r}, the data for {data.task!r}")
     data.weights = data.weights * scheme_weights(config.scheme, data.labels, data.status, **config.scheme_options)
+    if not data.weights.sum() > 0:
+        raise OlafError(f"every sample has weight 0 under scheme {config.scheme!r} and data weights "
+                        f"{config.data_weights or 'all 1'}: nothing to train on (hg-dagger needs demos or "
+                        "interventions; a --data-weight of 0 drops a whole dataset)")
     torch.manual_seed(config.seed)
     if init is not None:
         policy = init

@@ -18,7 +18,7 @@ import numpy as np
 from olaf.data.episode import Episode
 from olaf.data.hdf5 import decode_attr
 from olaf.data.schema import ActionMode
-from olaf.errors import DatasetError
+from olaf.errors import DatasetError, OlafError
 
 DEFAULT_K = 15  # the paper's: steps before each stop that are pre-intervention (and relabeled)
 INTERACT_ATTR = "olaf_interact"  # root attr of an interaction dataset: its collection settings (with k)
@@ -52,6 +52,27 @@ ORIGINAL_KEY = "relabel_original_actions"
 CANDIDATE_KEY = "relabel_candidate"
 STATUS_KEY = "relabel_status"
 RELABELS_KEY = "relabels"
+
+
+MAX_CORRECTION_CHARS = 500
+
+
+def check_correction(text: object) -> str:
+    """A correction as a person gave it, if it can be stored verbatim: text of 1-500 characters with
+    no control characters (tab and newline aside) and no lone surrogates. Every entry point (the
+    page, the terminal) asks this before the robot loop sees the text, so a bad character is a
+    one-line refusal, never a failed episode write."""
+    if not isinstance(text, str):
+        raise OlafError("the correction must be text")
+    if len(text) > MAX_CORRECTION_CHARS:
+        raise OlafError(f"the correction is {len(text)} characters long; at most {MAX_CORRECTION_CHARS}")
+    bad = sorted({f"U+{ord(c):04X}" for c in text if (ord(c) < 32 and c not in "\t\n") or 0xD800 <= ord(c) <= 0xDFFF
+                  or ord(c) == 0x7F})
+    if bad:
+        raise OlafError(f"the correction contains characters that cannot be stored ({', '.join(bad)}); retype it")
+    if not text.strip():
+        raise OlafError("the correction is empty: say what the robot should have done")
+    return text
 
 
 def window(stop: int, k: int, length: int) -> range:

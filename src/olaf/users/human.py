@@ -16,27 +16,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from olaf.data.interactions import check_correction
 from olaf.envs.base import TaskEnv
 from olaf.errors import OlafError
 from olaf.users.base import Correction, User
 
-MAX_CORRECTION_CHARS = 500
 # Teleoperation keys -> (action index, sign). x forward, y the robot's left, z up, yaw.
 TELEOP_KEYS = {
     "forward": (0, 1), "backward": (0, -1), "left": (1, 1), "right": (1, -1),
     "up": (2, 1), "down": (2, -1), "yaw_left": (5, 1), "yaw_right": (5, -1),
 }
 TELEOP_SPEED = 0.5  # fraction of the full action (0.5 = 2.5 cm per step at most)
-
-
-def check_correction(text: str) -> str:
-    if not isinstance(text, str):
-        raise OlafError("the correction must be text")
-    if len(text) > MAX_CORRECTION_CHARS:
-        raise OlafError(f"the correction is {len(text)} characters long; at most {MAX_CORRECTION_CHARS}")
-    if not text.strip():
-        raise OlafError("the correction is empty: say what the robot should have done")
-    return text
 
 
 @dataclass
@@ -76,6 +66,10 @@ class Controls:
             self._lock.notify_all()
 
     def keys(self, pressed: list[str], gripper_closed: bool | None = None) -> None:
+        if not isinstance(pressed, list) or not all(isinstance(k, str) for k in pressed):
+            raise OlafError("pressed must be a list of key names")
+        if gripper_closed is not None and not isinstance(gripper_closed, bool):
+            raise OlafError("gripper_closed must be true, false or absent")
         unknown = sorted(set(pressed) - set(TELEOP_KEYS))
         if unknown:
             raise OlafError(f"unknown teleoperation keys {unknown}; known: {', '.join(TELEOP_KEYS)}")
