@@ -1,53 +1,87 @@
-"""Step time of olaf's task wrapper vs raw robosuite on the same task, side by side in one run.
+"""Step time: stock robosuite, olaf's fast path and the physics floor, side by side in one run.
 
-    .venv/bin/python benchmarks/env_step.py [--steps 300] [--tasks can square]
+    .venv/bin/python benchmarks/env_step.py [--steps 300] [--tasks can square] [--eval-n 20] [--no-experts]
 
-Both sides take the same random actions from the same seed; raw robosuite is built with the same
-controller and settings (and, with cameras, the same two 84x84 cameras at stock render quality,
-while the wrapper turns off multisampling, shadows and reflections). Also measures each expert's
-success and mean episode length over 20 seeds.
+Per task, low-dim and with the two 84x84 cameras, the same random actions from the same seed:
+``stock`` is the olaf task stepped through robosuite's ``env.step`` (``fast=False``), ``fast``
+the same task through ``olaf.envs.fast`` (the default), ``floor`` the same number of bare
+``mujoco.mj_step`` calls on the env's own model and data (no controller, no observables: what
+no controller can beat). One environment is alive at a time. Then end-to-end evaluation
+(``olaf.evaluate.evaluate``, one process) of an mlp-gmm and a transformer-gmm policy, stock vs
+fast, in rollouts/s on the same seeds, and each expert's success over ``--seeds`` seeds.
 """
 
 from __future__ import annotations
 
 import argparse
+import tempfile
 import time
+from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from olaf.collect import run_expert_episode
 from olaf.envs import make_env, make_expert
-from olaf.envs.robosuite_import import robosuite
 
 
-def _time_steps(step, steps: int, seed: int = 0) -> float:
-    rng = np.random.default_rng(seed)
-    actions = rng.uniform(-1, 1, size=(steps, 7))
+def _actions(steps: int, seed: int = 0) -> np.ndarray:
+    return np.random.default_rng(seed).uniform(-1, 1, size=(steps, 7))
+
+
+def _ms_per_step(step, actions: np.ndarray) -> float:
+    for action in actions[:10]:  # warm-up
+        step(action)
     start = time.perf_counter()
     for action in actions:
         step(action)
-    return (time.perf_counter() - start) / steps * 1000.0
+    return (time.perf_counter() - start) / len(actions) * 1000.0
 
 
-def step_times(task: str, cameras: bool, steps: int) -> tuple[float, float]:
-    """ms/step for the wrapper, then for raw robosuite (one env alive at a time: two offscreen
-    GL contexts in one process would render into whichever was made current last)."""
-    ours = make_env(task, cameras=cameras)
-    ours.reset(seed=0)
-    kwargs = dict(ours._kwargs)
-    scene_cls = type(ours.env)
-    _time_steps(ours.step, 10)
-    ms_ours = _time_steps(ours.step, steps)
-    ours.close()
-    if ours.robosuite_env in robosuite.ALL_ENVIRONMENTS:
-        raw = robosuite.make(ours.robosuite_env, **kwargs)
-    else:  # our authored tasks: the same robosuite env class, without the olaf wrapper
-        raw = scene_cls(success_fn=None, **kwargs)
-    raw.reset()
-    _time_steps(raw.step, 10)
-    ms_raw = _time_steps(raw.step, steps)
-    raw.close()
-    return ms_ours, ms_raw
+def step_times(task: str, cameras: bool, steps: int) -> dict[str, float]:
+    actions = _actions(steps)
+    out = {}
+    for name, fast in (("stock", False), ("fast", True)):
+        env = make_env(task, cameras=cameras, fast=fast)
+        env.reset(seed=0)
+        out[name] = _ms_per_step(env.step, actions)
+        if fast:
+            sim = env.env.sim
+            model, data = sim.model._model, sim.data._data
+            substeps = int(env.env.control_timestep / env.env.model_timestep)
+
+            def bare(_action: np.ndarray, model=model, data=data, substeps=substeps) -> None:
+                for _ in range(substeps):
+                    mujoco.mj_step(model, data)
+
+            env.reset(seed=0)
+            out["floor"] = _ms_per_step(bare, actions)
+        env.close()
+    return out
+
+
+def eval_rates(eval_n: int) -> list[tuple[str, float, float, int, int]]:
+    """(policy, stock rollouts/s, fast rollouts/s, stock successes, fast successes) on Can."""
+    from olaf.collect import CollectConfig, collect_demos
+    from olaf.evaluate import evaluate
+    from olaf.train import TrainConfig, train
+
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        demos = Path(tmp) / "demos.hdf5"
+        collect_demos(CollectConfig(task="can", n=5, noise=0.3, jitter=0.01), demos, progress=False)
+        for policy in ("mlp-gmm", "transformer-gmm"):
+            run = Path(tmp) / policy
+            train(TrainConfig(data=[str(demos)], policy=policy, epochs=2, steps_per_epoch=50), run, progress=False)
+            results = {}
+            for fast in (False, True):
+                start = time.perf_counter()
+                result = evaluate(run, "can", n=eval_n, progress=False, fast=fast)
+                results[fast] = (eval_n / (time.perf_counter() - start), result)
+            assert results[True][1].episodes == results[False][1].episodes, "fast and stock rollouts differ"
+            rows.append((policy, results[False][0], results[True][0], results[False][1].successes,
+                         results[True][1].successes))
+    return rows
 
 
 def expert_stats(task: str, seeds: int) -> tuple[int, float]:
@@ -59,24 +93,35 @@ def expert_stats(task: str, seeds: int) -> tuple[int, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=300)
     parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--eval-n", type=int, default=20, help="rollouts per evaluation row (0: skip)")
+    parser.add_argument("--no-experts", action="store_true", help="skip the expert table")
     parser.add_argument("--tasks", nargs="+", default=["can", "square", "threading", "coffee"])
     args = parser.parse_args()
-    print("| task | cameras | olaf ms/step | raw robosuite ms/step | ratio olaf/raw |")
-    print("|---|---|---|---|---|")
+    print("| task | cameras | stock ms/step | fast ms/step | floor ms/step | stock/fast | fast/floor |")
+    print("|---|---|---|---|---|---|---|")
     for task in args.tasks:
         for cameras in (False, True):
-            ours, raw = step_times(task, cameras, args.steps if not cameras else args.steps // 3)
-            print(f"| {task} | {'2 x 84x84' if cameras else 'none'} | {ours:.1f} | {raw:.1f} | {ours / raw:.2f} |")
-    print()
-    print(f"| task | expert success ({args.seeds} seeds) | mean episode length | horizon |")
-    print("|---|---|---|---|")
-    for task in args.tasks:
-        successes, length = expert_stats(task, args.seeds)
-        horizon = make_env(task).horizon
-        print(f"| {task} | {successes}/{args.seeds} | {length:.0f} | {horizon} |")
+            t = step_times(task, cameras, args.steps if not cameras else args.steps // 3)
+            print(f"| {task} | {'2 x 84x84' if cameras else 'none'} | {t['stock']:.2f} | {t['fast']:.2f} | "
+                  f"{t['floor']:.2f} | {t['stock'] / t['fast']:.2f} | {t['fast'] / t['floor']:.2f} |", flush=True)
+    if args.eval_n:
+        print()
+        print(f"| policy (Can, {args.eval_n} rollouts, 1 process) | stock rollouts/s | fast rollouts/s | fast/stock | "
+              "successes stock / fast |")
+        print("|---|---|---|---|---|")
+        for policy, stock, fast, s_ok, f_ok in eval_rates(args.eval_n):
+            print(f"| {policy} | {stock:.2f} | {fast:.2f} | {fast / stock:.2f} | {s_ok} / {f_ok} |", flush=True)
+    if not args.no_experts:
+        print()
+        print(f"| task | expert success ({args.seeds} seeds) | mean episode length | horizon |")
+        print("|---|---|---|---|")
+        for task in args.tasks:
+            successes, length = expert_stats(task, args.seeds)
+            horizon = make_env(task).horizon
+            print(f"| {task} | {successes}/{args.seeds} | {length:.0f} | {horizon} |")
 
 
 if __name__ == "__main__":

@@ -150,7 +150,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
     torch.set_num_threads(args.threads)
     result = evaluate(args.policy, args.task, n=args.n, seed=args.seed, workers=args.workers,
-                      video_dir=args.video, videos=args.videos)
+                      video_dir=args.video, videos=args.videos, fast=not args.stock)
     print(result.text())
     for path in result.videos:
         print(f"video: {path}")
@@ -303,6 +303,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--videos", type=_non_negative_int, default=3, help="how many rollouts to record (default 3)")
     p.add_argument("--json", metavar="FILE", type=_writable_file, help="also write the result as JSON")
     p.add_argument("--threads", type=_positive_int, default=1, help="torch threads (default 1)")
+    p.add_argument("--stock", action="store_true",
+                   help="step stock robosuite, not olaf's fast path (the same results, slower)")
     p.set_defaults(func=_cmd_eval)
 
     p = sub.add_parser("pretrain", help="demos + BC with the task's calibrated defaults (30-75%% success)")

@@ -74,9 +74,9 @@ def check_task(info: PolicyInfo, task: str) -> None:
         raise OlafError(f"the policy was trained for task {info.task!r}, not {task!r}")
 
 
-def make_eval_env(policy: BCPolicy, task: str, horizon: int | None, video: bool) -> TaskEnv:
+def make_eval_env(policy: BCPolicy, task: str, horizon: int | None, video: bool, fast: bool = True) -> TaskEnv:
     cameras = video or any(is_image_key(k) for k in policy.config.obs_keys)
-    return make_env(EnvConfig(task=task, horizon=horizon, cameras=cameras))
+    return make_env(EnvConfig(task=task, horizon=horizon, cameras=cameras, fast=fast))
 
 
 def rollout(env: TaskEnv, runner: PolicyRunner, seed: int, frames: list[np.ndarray] | None = None) -> dict[str, Any]:
@@ -106,8 +106,8 @@ def _write_video(path: Path, frames: list[np.ndarray], fps: int = 20) -> None:
 
 
 def _run_seeds(policy: BCPolicy, task: str, seeds: list[int], horizon: int | None, video_dir: str | None,
-               video_seeds: set[int], progress: bool) -> tuple[list[dict[str, Any]], list[str]]:
-    env = make_eval_env(policy, task, horizon, video_dir is not None)
+               video_seeds: set[int], progress: bool, fast: bool = True) -> tuple[list[dict[str, Any]], list[str]]:
+    env = make_eval_env(policy, task, horizon, video_dir is not None, fast)
     runner = PolicyRunner(policy)
     episodes, videos = [], []
     for seed in tqdm(seeds, desc=f"eval {task}", unit="ep", disable=not progress, leave=False):
@@ -122,10 +122,10 @@ def _run_seeds(policy: BCPolicy, task: str, seeds: list[int], horizon: int | Non
 
 
 def _worker(args: tuple) -> tuple[list[dict[str, Any]], list[str]]:
-    checkpoint, task, seeds, horizon, video_dir, video_seeds = args
+    checkpoint, task, seeds, horizon, video_dir, video_seeds, fast = args
     torch.set_num_threads(1)
     policy, _ = load_policy(checkpoint)
-    return _run_seeds(policy, task, seeds, horizon, video_dir, video_seeds, progress=False)
+    return _run_seeds(policy, task, seeds, horizon, video_dir, video_seeds, progress=False, fast=fast)
 
 
 def _process_map(worker: Callable[[tuple], Any], jobs: list[tuple]) -> list[Any]:
@@ -142,11 +142,13 @@ def _process_map(worker: Callable[[tuple], Any], jobs: list[tuple]) -> list[Any]
 
 def evaluate(checkpoint: str | Path, task: str | None = None, n: int = 50, seed: int = EVAL_SEED_BASE,
              horizon: int | None = None, workers: int = 1, video_dir: str | Path | None = None,
-             videos: int = 3, progress: bool = True, rollouts: Rollouts | None = None) -> EvalResult:
+             videos: int = 3, progress: bool = True, rollouts: Rollouts | None = None,
+             fast: bool = True) -> EvalResult:
     """Roll out the checkpoint's policy on ``n`` seeds (``seed``..``seed+n-1``), in ``workers``
     local processes, or as ``rollouts`` says (which then sets the workers).
 
     The result does not depend on where rollouts run: each episode is seeded by its own seed.
+    ``fast=False`` steps stock robosuite instead of olaf's fast path (the same numbers, slower).
     """
     if n < 1:
         raise OlafError(f"n must be >= 1, got {n}")
@@ -162,10 +164,10 @@ def evaluate(checkpoint: str | Path, task: str | None = None, n: int = 50, seed:
     start = time.time()
     vdir = None if video_dir is None else str(video_dir)
     if workers == 1:
-        episodes, written = _run_seeds(policy, task, seeds, horizon, vdir, video_seeds, progress)
+        episodes, written = _run_seeds(policy, task, seeds, horizon, vdir, video_seeds, progress, fast)
     else:
         chunks = [seeds[i::workers] for i in range(workers)]
-        jobs = [(str(Path(checkpoint).resolve()), task, c, horizon, vdir, video_seeds) for c in chunks if c]
+        jobs = [(str(Path(checkpoint).resolve()), task, c, horizon, vdir, video_seeds, fast) for c in chunks if c]
         parts = (rollouts.map or _process_map)(_worker, jobs)
         episodes = sorted((e for part, _ in parts for e in part), key=lambda e: e["seed"])
         written = sorted(v for _, vs in parts for v in vs)

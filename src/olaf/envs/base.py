@@ -36,6 +36,7 @@ class EnvConfig:
     cameras: bool = False
     image_size: int = 84
     control_freq: int = 20
+    fast: bool = True  # step through olaf.envs.fast (the same numbers as robosuite's env.step, faster)
     extra: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -111,6 +112,11 @@ class TaskEnv(ABC):
         self.horizon = self.config.horizon or self.default_horizon
         self._kwargs = self._robosuite_kwargs()
         self.env = self._build(self._kwargs)
+        self._step = self.env.step
+        if self.config.fast:
+            from olaf.envs.fast import FastStepper
+
+            self._step = FastStepper(self.env).step
         if self.config.cameras:
             self._configure_fast_rendering()
         self.t = 0
@@ -184,7 +190,7 @@ class TaskEnv(ABC):
         if not np.all(np.isfinite(action)):
             raise ValueError(f"action must be finite, got {action}")
         self._activate_renderer()
-        raw, reward, _, _ = self.env.step(np.clip(action, -1.0, 1.0))
+        raw, reward, _, _ = self._step(np.clip(action, -1.0, 1.0))
         self.t += 1
         self._obs = self._convert_obs(raw)
         self._track_rest_height()
