@@ -68,3 +68,41 @@ def test_training_on_all_zero_weights_is_one_line(can_demos: Path, tmp_path: Pat
                   "--steps-per-epoch", "1", "--out", str(tmp_path / "run"))
     assert result.returncode == 2 and "every sample has weight 0" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_validate_names_every_missing_file_and_a_data_dataset(can_demos: Path, tmp_path: Path) -> None:
+    import h5py
+
+    flat = tmp_path / "flat.hdf5"
+    with h5py.File(flat, "w") as f:
+        f["data"] = [1, 2, 3]
+    result = _run("validate", str(tmp_path / "a.hdf5"), str(can_demos), str(tmp_path / "b.hdf5"), str(flat))
+    assert result.returncode == 1 and "Traceback" not in result.stderr
+    assert "a.hdf5: INVALID" in result.stderr and "b.hdf5: INVALID" in result.stderr
+    assert "'data' is a dataset, not a group" in result.stderr and "OK" in result.stdout
+
+
+def test_an_output_under_a_file_is_one_line(can_demos: Path, tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    result = _run("train", "--data", str(can_demos), "--policy", "mlp-gmm", "--epochs", "1", "--steps-per-epoch", "1",
+                  "--out", str(blocker / "run"))
+    assert result.returncode == 2 and "Traceback" not in result.stderr and "olaf train: error:" in result.stderr
+
+
+def test_ctrl_c_in_training_is_one_line_and_keeps_the_checkpoint(can_demos: Path, tmp_path: Path) -> None:
+    import signal
+    import time
+
+    out = tmp_path / "run"
+    process = subprocess.Popen([sys.executable, "-m", "olaf.cli", "train", "--data", str(can_demos), "--policy",
+                                "mlp-gmm", "--epochs", "500", "--steps-per-epoch", "20", "--out", str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.time() + 120
+    while not (out / "last.pt").exists() and time.time() < deadline:
+        time.sleep(0.1)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
+    assert (out / "last.pt").exists()

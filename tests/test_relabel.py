@@ -161,3 +161,16 @@ def test_an_interaction_dataset_without_k_is_an_error_unless_k_is_given(can_inte
     summary = relabel(copy, tmp_path / "y.hdf5", RelabelConfig(critic="keyword", k=15), progress=False,
                       cache_dir=None)
     assert summary.stops == _stops(can_interactions)
+
+
+def test_a_run_where_every_relabel_failed_exits_non_zero_and_counts_its_retries(can_interactions: Path,
+                                                                               tmp_path: Path) -> None:
+    with FakeOpenAI(default=("status", 503)) as server:
+        result = subprocess.run([sys.executable, "-m", "olaf.cli", "relabel", str(can_interactions), "--out",
+                                 str(tmp_path / "x.hdf5"), "--critic", "openai", "--no-cache",
+                                 "--option", f"base_url={server.url}", "--option", "model=m",
+                                 "--option", "backoff=0.01", "--option", "max_retries=1"],
+                                capture_output=True, text=True, timeout=120)
+    assert result.returncode == 1 and "every one of the" in result.stderr and "Traceback" not in result.stderr
+    stops = _stops(can_interactions)
+    assert f"{stops} transport and" in result.stdout  # one retry per failed call, not "0 transport retries"

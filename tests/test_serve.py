@@ -232,6 +232,8 @@ def test_hostile_requests_cost_neither_data_nor_control(can_policy: Path, tmp_pa
             connection.endheaders()
             assert connection.getresponse().status == 400
             connection.close()
+        deep = b"[" * 2000 + b"]" * 2000  # JSON nested deeper than the parser recurses
+        assert _raw(base, "/api/start", deep, {"Content-Type": "application/json"})[0] == 400
         code, reply = _post(base + "/api/start", {}, {"Origin": f"http://127.0.0.1:{port}"})
         assert code == 200
         driver = {"X-Olaf-Driver": reply["driver"]}

@@ -55,7 +55,12 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
     failed = 0
     for path in args.files:
-        report = validate_dataset(path)
+        try:
+            report = validate_dataset(path)
+        except OlafError as exc:  # a missing or unreadable file: say so, check the others
+            failed += 1
+            print(f"{path}: INVALID: {exc}", file=sys.stderr)
+            continue
         if report.ok:
             print(report.summary())
         else:
@@ -87,7 +92,13 @@ def _cmd_relabel(args: argparse.Namespace) -> int:
                       cache_dir=None if args.no_cache else args.cache, options=_critic_options(args.option))
     print(summary.text())
     print(f"audit log: {audit_path(Path(args.out))}")
-    return 130 if summary.interrupted else 0
+    if summary.interrupted:
+        return 130
+    if summary.stops and summary.failed_stops == summary.stops:
+        print(f"olaf relabel: every one of the {summary.stops} relabels failed (the critic gave no usable answer; "
+              f"see the audit log): nothing was relabeled", file=sys.stderr)
+        return 1
+    return 0
 
 
 def _cmd_critic_eval(args: argparse.Namespace) -> int:
@@ -429,6 +440,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (OlafError, ValueError) as exc:
         print(f"olaf {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # the filesystem said no (read-only folder, full disk, missing path)
+        print(f"olaf {args.command}: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "),
+              file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"olaf {args.command}: interrupted; what finished is kept (training resumes with --resume, "
+              "experiments by rerunning the same command)", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -294,7 +294,7 @@ def make_handler(session: Session, token: str | None):
                 body = json.loads(self.rfile.read(length) or b"{}")
                 if not isinstance(body, dict):
                     raise ValueError
-            except ValueError:
+            except (ValueError, RecursionError):
                 return self._json(400, {"error": "the request body must be a JSON object"})
             actions = {"/api/start": lambda: session.controls.start(),
                        "/api/stop": lambda: session.controls.stop(),

@@ -36,10 +36,10 @@ class FakeOpenAI:
                     reply = reply(body)
                 if isinstance(reply, tuple) and reply[0] == "status":
                     self.send_response(reply[1])
-                    if len(reply) > 2:
+                    if len(reply) > 2 and reply[2] is not None:
                         self.send_header("Retry-After", str(reply[2]))
                     self.end_headers()
-                    self.wfile.write(b'{"error": {"message": "scripted"}}')
+                    self.wfile.write(reply[3] if len(reply) > 3 else b'{"error": {"message": "scripted"}}')
                     return
                 if isinstance(reply, tuple) and reply[0] == "sleep":
                     time.sleep(reply[1])

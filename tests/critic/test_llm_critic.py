@@ -130,6 +130,20 @@ def test_cache_makes_a_rerun_free_and_keeps_no_key(tmp_path: Path, monkeypatch: 
     assert stored and "sk-secret" not in stored and "sk-secret" not in json.dumps(first.audit)
 
 
+def test_an_endpoint_echoing_the_key_never_gets_it_written(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("OLAF_TEST_KEY", "sk-secret-123")
+    echo = b'{"error": "bad request from Bearer sk-secret-123"}'
+    with FakeOpenAI([("status", 400, None, echo)]) as server:  # a refused request that names the key
+        decision = _critic(server, cache=tmp_path / "cache", api_key_env="OLAF_TEST_KEY").decide(_query())
+    assert not decision.ok and "sk-secret" not in decision.error and "[redacted API key]" in decision.error
+    script = ["The key is sk-secret-123.", '{"grip": null}', "r", '{"action": 2}']  # an answer that echoes it
+    with FakeOpenAI(script) as server:
+        decision = _critic(server, cache=tmp_path / "cache2", api_key_env="OLAF_TEST_KEY").decide(_query())
+    stored = "".join(p.read_text() for p in tmp_path.rglob("*.json"))
+    assert decision.ok and "sk-secret" not in stored + json.dumps(decision.audit)
+    assert "[redacted API key]" in json.dumps(decision.audit)
+
+
 def test_bad_key_stops_the_run() -> None:
     with FakeOpenAI(default=("status", 401)) as server:
         with pytest.raises(BackendConfigError, match="API key was refused"):

@@ -29,7 +29,11 @@ RETRY_STATUS = {408, 409, 429, 500, 502, 503, 504}
 
 class TransportError(OlafError):
     """The endpoint could not be reached, kept failing after the retries, or refused the request:
-    this query fails (recorded as a failed relabel), the run goes on."""
+    this query fails (recorded as a failed relabel), the run goes on. ``retries``: how many were tried."""
+
+    def __init__(self, message: str, retries: int = 0) -> None:
+        super().__init__(message)
+        self.retries = retries
 
 
 class BackendConfigError(OlafError):
@@ -67,6 +71,12 @@ class OpenAIBackend:
         if not self.base_url.startswith(("http://", "https://")):
             raise OlafError(f"LLM base URL must start with http:// or https://, got {self.base_url!r}")
 
+    def redact(self, text: str) -> str:
+        """``text`` (anything the endpoint sent back) with the API key blanked out, so an endpoint
+        that echoes it cannot get it into an error message, the audit log, the cache or a dataset."""
+        key = os.environ.get(self.api_key_env, "")
+        return text.replace(key, "[redacted API key]") if len(key) >= 4 else text
+
     @property
     def model_id(self) -> str:
         return f"openai:{self.base_url}:{self.model}"
@@ -95,24 +105,25 @@ class OpenAIBackend:
                 with urllib.request.urlopen(request, timeout=self.timeout) as response:
                     payload = response.read()
             except urllib.error.HTTPError as exc:
-                detail = exc.read()[:300].decode(errors="replace")
+                detail = self.redact(exc.read()[:300].decode(errors="replace"))
                 if exc.code in FATAL_STATUS:
                     raise BackendConfigError(f"{url}: HTTP {exc.code}: {FATAL_STATUS[exc.code]}: {detail}") from None
                 if exc.code in RETRY_STATUS:
                     last = f"HTTP {exc.code}"
                     self._retry_after = exc.headers.get("Retry-After") if exc.headers else None
                     continue
-                raise TransportError(f"{url}: HTTP {exc.code}: {detail}") from None
+                raise TransportError(f"{url}: HTTP {exc.code}: {detail}", retries=attempt) from None
             except (urllib.error.URLError, TimeoutError, ConnectionError) as exc:
                 last = f"{type(exc).__name__}: {getattr(exc, 'reason', exc)}"
                 self._retry_after = None
                 continue
             completion = self._parse(payload, attempt)
             if completion is not None:
+                completion.text = self.redact(completion.text)
                 return completion
-            last = f"a reply that is not a chat completion: {payload[:120]!r}"
+            last = self.redact(f"a reply that is not a chat completion: {payload[:120]!r}")
             self._retry_after = None
-        raise TransportError(f"{url}: gave up after {self.max_retries + 1} attempts ({last})")
+        raise TransportError(f"{url}: gave up after {self.max_retries + 1} attempts ({last})", retries=self.max_retries)
 
     _retry_after: str | None = None
 

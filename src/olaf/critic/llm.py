@@ -117,6 +117,9 @@ class LLMCritic:
         start = time.perf_counter()
         try:
             completion: Completion = self.backend.complete(messages, self.temperature, response_format)
+        except TransportError as exc:
+            self.ledger.transport_retries += exc.retries  # retries that ended in failure count too
+            raise
         finally:
             self.ledger.seconds += time.perf_counter() - start
         self.ledger.calls += 1

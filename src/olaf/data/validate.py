@@ -137,6 +137,9 @@ def validate_dataset(path: str | Path) -> ValidationReport:
         if "data" not in f:
             report.problems.append("missing group 'data'")
             return report
+        if not isinstance(f["data"], h5py.Group):
+            report.problems.append("'data' is a dataset, not a group of episodes")
+            return report
         data = f["data"]
         version = f.attrs.get(SCHEMA_ATTR)
         if version is None:
