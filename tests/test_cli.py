@@ -44,7 +44,7 @@ def test_validate_command_exit_codes(can_demos: Path, tmp_path: Path) -> None:
     bad = tmp_path / "bad.hdf5"
     bad.write_bytes(b"not hdf5 at all")
     result = _run("validate", str(bad))
-    assert result.returncode == 2
+    assert result.returncode == 1  # invalid, like any other bad file (and the other files are still checked)
     assert "not a readable HDF5 file" in result.stderr and "Traceback" not in result.stderr
 
 
@@ -106,3 +106,22 @@ def test_ctrl_c_in_training_is_one_line_and_keeps_the_checkpoint(can_demos: Path
     _, err = process.communicate(timeout=60)
     assert process.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
     assert (out / "last.pt").exists()
+
+
+def test_an_incomplete_dataset_is_flagged_and_refused_for_training_unless_asked(can_demos: Path,
+                                                                                tmp_path: Path) -> None:
+    import shutil
+
+    import h5py
+
+    partial = tmp_path / "partial.hdf5"
+    shutil.copy(can_demos, partial)
+    with h5py.File(partial, "a") as f:
+        f["data"].attrs["olaf_incomplete"] = "interrupted (Ctrl-C or SIGTERM) after 2 episodes"
+    result = _run("validate", str(can_demos), str(partial))
+    assert result.returncode == 3 and "INCOMPLETE (interrupted" in result.stdout
+    assert _run("validate", str(can_demos)).returncode == 0
+    args = ["train", "--data", str(partial), "--policy", "mlp-gmm", "--epochs", "1", "--steps-per-epoch", "1"]
+    result = _run(*args, "--out", str(tmp_path / "a"))
+    assert result.returncode == 2 and "is incomplete" in result.stderr and "--allow-incomplete" in result.stderr
+    assert _run(*args, "--out", str(tmp_path / "b"), "--allow-incomplete").returncode == 0

@@ -53,7 +53,7 @@ def _cmd_collect_demos(args: argparse.Namespace) -> int:
 def _cmd_validate(args: argparse.Namespace) -> int:
     from olaf.data.validate import validate_dataset
 
-    failed = 0
+    failed = incomplete = 0
     for path in args.files:
         try:
             report = validate_dataset(path)
@@ -63,12 +63,13 @@ def _cmd_validate(args: argparse.Namespace) -> int:
             continue
         if report.ok:
             print(report.summary())
+            incomplete += bool(report.incomplete)
         else:
             failed += 1
             print(f"{path}: INVALID", file=sys.stderr)
             for problem in report.problems:
                 print(f"  - {problem}", file=sys.stderr)
-    return 1 if failed else 0
+    return 1 if failed else (3 if incomplete else 0)  # 3: valid, but a run that stopped early
 
 
 def _critic_options(pairs: list[str]) -> dict:
@@ -144,7 +145,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         policy_overrides=_parse_overrides(args.set), epochs=args.epochs, steps_per_epoch=args.steps_per_epoch,
         seed=args.seed, weighting=args.weighting, eval_every=args.eval_every, eval_n=args.eval_n,
         eval_workers=args.workers, threads=args.threads, scheme=args.scheme,
-        scheme_options=_parse_overrides(args.scheme_option), init=args.init,
+        scheme_options=_parse_overrides(args.scheme_option), init=args.init, allow_incomplete=args.allow_incomplete,
     )
     metrics = train(config, args.out, resume=args.resume, overwrite=args.overwrite)
     summary = {k: v for k, v in metrics.items() if k not in ("epochs", "evals")}
@@ -275,7 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="replace an existing output file")
     p.set_defaults(func=_cmd_collect_demos)
 
-    p = sub.add_parser("validate", help="check dataset files and name what is wrong")
+    p = sub.add_parser("validate", help="check dataset files and name what is wrong (exit 1 invalid, 3 incomplete)")
     p.add_argument("files", nargs="+", help="HDF5 dataset files")
     p.set_defaults(func=_cmd_validate)
 
@@ -300,6 +301,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheme-option", action="append", default=[], metavar="KEY=VALUE",
                    help="weighting option (olaf-sirius: preintv_ratio)")
     p.add_argument("--init", help="start from this checkpoint (fine-tune) instead of from scratch")
+    p.add_argument("--allow-incomplete", action="store_true",
+                   help="train on datasets whose run stopped early (interrupted, failed, killed)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from last.pt")
     p.add_argument("--overwrite", action="store_true", help="replace the run in --out")
     p.set_defaults(func=_cmd_train)

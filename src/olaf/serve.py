@@ -198,9 +198,11 @@ class Session:
                 self.pipeline = f"running: relabeling with the {settings.critic} critic"
                 relabeled = relabel(self.out, folder / "relabeled.hdf5", settings, overwrite=True, progress=False)
                 self.pipeline = "running: retraining on demos + relabeled data"
-                # the same architecture as the taught policy, from scratch
+                # the same architecture as the taught policy, from scratch, on the episodes so far (the
+                # session's dataset is still being written, so it is marked incomplete)
                 train(retrain_config(self.config.task, [demos, str(folder / "relabeled.hdf5")], like=self.config.policy,
-                                     epochs=self.config.epochs), folder / "policy", overwrite=True, progress=False)
+                                     epochs=self.config.epochs, allow_incomplete=True),
+                      folder / "policy", overwrite=True, progress=False)
                 self.pipeline = "running: evaluating before and after"
                 n = self.config.eval_n
                 before = evaluate(self.config.policy, self.config.task, n=n, progress=False)

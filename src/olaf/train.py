@@ -54,6 +54,7 @@ class TrainConfig:
     eval_workers: int = 1
     eval_horizon: int | None = None
     threads: int = 1
+    allow_incomplete: bool = False  # train on datasets whose run stopped early (they say so)
 
     def __post_init__(self) -> None:
         POLICY_CONFIGS.check(self.policy)
@@ -161,7 +162,8 @@ def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite:
         if init.name != config.policy:
             raise OlafError(f"init checkpoint {config.init} is a {init.name} policy; this run trains {config.policy}")
     policy_config = init.config if init is not None else config.policy_config()
-    data = SequenceDataset(config.data, policy_config.obs_keys, policy_config.history, config.data_weights)
+    data = SequenceDataset(config.data, policy_config.obs_keys, policy_config.history, config.data_weights,
+                           allow_incomplete=config.allow_incomplete)
     if init is not None and info.task != data.task:
         raise OlafError(f"init checkpoint {config.init} is for task {info.task!r}, the data for {data.task!r}")
     data.weights = data.weights * scheme_weights(config.scheme, data.labels, data.status, **config.scheme_options)

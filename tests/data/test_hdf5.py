@@ -92,8 +92,9 @@ def test_index_is_valid_after_every_episode_before_close(tmp_path: Path) -> None
     # As if the process were killed now: the file already holds both finished episodes.
     report = check_dataset(path)
     assert report.episodes == 2 and report.samples == 10
+    assert report.incomplete == "the run writing it has not finished, or was killed"
     writer.close()
-    assert check_dataset(path).samples == 10
+    assert check_dataset(path).samples == 10 and check_dataset(path).incomplete == ""
 
 
 def test_writer_refuses_to_overwrite(tmp_path: Path) -> None:
@@ -190,6 +191,7 @@ def test_interrupted_collection_keeps_finished_demos(tmp_path: Path) -> None:
     assert "interrupted; kept" in stdout
     report = check_dataset(out)
     assert 2 <= report.episodes < 50
+    assert report.incomplete.startswith("interrupted (Ctrl-C or SIGTERM) after")
     assert not out.with_name(out.name + ".parts").exists()
 
 
@@ -200,7 +202,7 @@ def test_killed_collection_leaves_a_valid_file(tmp_path: Path) -> None:
     os.kill(proc.pid, signal.SIGKILL)
     proc.communicate(timeout=30)
     report = check_dataset(out)  # the index links the shards that were finished
-    assert report.episodes >= 2
+    assert report.episodes >= 2 and "killed" in report.incomplete
     assert len(list(iter_episodes(out))) == report.episodes
 
 

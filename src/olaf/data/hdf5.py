@@ -23,7 +23,7 @@ import h5py
 import numpy as np
 
 from olaf.data.episode import Episode
-from olaf.data.schema import SCHEMA_ATTR, SCHEMA_VERSION, episode_index, episode_name
+from olaf.data.schema import INCOMPLETE_ATTR, SCHEMA_ATTR, SCHEMA_VERSION, STILL_RUNNING, episode_index, episode_name
 from olaf.errors import DatasetError, OlafError
 from olaf.files import atomic_write
 
@@ -145,13 +145,19 @@ class DatasetWriter:
             data = f.create_group("data")
             for name, _ in self._episodes:
                 data[name] = h5py.ExternalLink(f"{self.parts.name}/{name}.hdf5", f"/{name}")
-            _write_root_attrs(data, f, self.env_args, sum(n for _, n in self._episodes), self.attrs)
+            # until close() says otherwise, the index is a partial dataset (a SIGKILL leaves it so)
+            _write_root_attrs(data, f, self.env_args, sum(n for _, n in self._episodes),
+                              {**self.attrs, INCOMPLETE_ATTR: self.attrs.get(INCOMPLETE_ATTR, STILL_RUNNING)})
 
-    def close(self) -> None:
-        """Fold the shards into one self-contained file (atomically) and remove them."""
+    def close(self, incomplete: str | None = None) -> None:
+        """Fold the shards into one self-contained file (atomically) and remove them. ``incomplete``
+        says why the run stopped early (interrupted, an error); it is kept in the file, so
+        ``validate`` and ``train`` can tell a partial dataset from a finished one."""
         if self._closed:
             return
         self._closed = True
+        if incomplete:
+            self.attrs[INCOMPLETE_ATTR] = incomplete
         with _signals_deferred():
             self._fold()
 

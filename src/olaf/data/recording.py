@@ -8,7 +8,8 @@ the page): a dataset writer, a progress bar, SIGTERM handled like Ctrl-C, and an
     rec.interrupted                                      # Ctrl-C / SIGTERM ended it early
 
 Ctrl-C or SIGTERM inside the block ends it quietly (``interrupted`` is set); any other error
-propagates. Either way every added episode stays in a valid dataset.
+propagates. Either way every added episode stays in a valid dataset, marked incomplete (data
+attr ``olaf_incomplete``, with the reason) so that ``validate`` and ``train`` can tell.
 """
 
 from __future__ import annotations
@@ -46,11 +47,16 @@ def recording(out: Path, env_args: dict[str, Any], attrs: dict[str, Any], *, ove
     """Write episodes into ``out`` (checked by ``check_output_path`` beforehand)."""
     writer = DatasetWriter(out, env_args, overwrite=overwrite, attrs=attrs)
     rec = Recording(writer, tqdm(total=total, desc=desc, unit=unit, disable=not progress))
+    incomplete = None
     try:
         with stop_on_sigterm():
             yield rec
     except (KeyboardInterrupt, Terminated):
         rec.interrupted = True
+        incomplete = f"interrupted (Ctrl-C or SIGTERM) after {len(writer)} episodes"
+    except BaseException as exc:
+        incomplete = f"stopped by an error after {len(writer)} episodes: {type(exc).__name__}: {exc}"[:500]
+        raise
     finally:
         rec.bar.close()
-        writer.close()
+        writer.close(incomplete=incomplete)

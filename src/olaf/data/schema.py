@@ -18,6 +18,9 @@ from enum import IntEnum
 SCHEMA_VERSION = 1
 SCHEMA_ATTR = "olaf_schema_version"
 EPISODE_PREFIX = "demo_"
+# data attr: why the dataset holds fewer episodes than its run meant to write (absent: complete)
+INCOMPLETE_ATTR = "olaf_incomplete"
+STILL_RUNNING = "the run writing it has not finished, or was killed"
 ACTION_DIM = 7  # [dx, dy, dz, droll, dpitch, dyaw, grip]
 REQUIRED_EPISODE_KEYS = ("obs", "next_obs", "actions", "rewards", "dones", "states", "action_modes")
 

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from olaf.data.hdf5 import env_args_of, episode_names, open_dataset
+from olaf.data.hdf5 import decode_attr, env_args_of, episode_names, open_dataset
 from olaf.data.interactions import INTV_LABELS_KEY, STATUS_KEY, IntvLabel, RelabelStatus
-from olaf.data.schema import ActionMode
+from olaf.data.schema import INCOMPLETE_ATTR, ActionMode
 from olaf.errors import DatasetError
 
 WEIGHTS_KEY = "weights"
@@ -31,7 +31,7 @@ def step_labels(group) -> np.ndarray:
 
 class SequenceDataset:
     def __init__(self, paths: Sequence[str | Path], obs_keys: Sequence[str], history: int,
-                 dataset_weights: Sequence[float] | None = None) -> None:
+                 dataset_weights: Sequence[float] | None = None, allow_incomplete: bool = False) -> None:
         if not paths:
             raise DatasetError("no datasets given")
         if history < 1:
@@ -49,6 +49,10 @@ class SequenceDataset:
         offset = 0
         for path, scale in zip(paths, dataset_weights):
             with open_dataset(path) as f:
+                reason = f["data"].attrs.get(INCOMPLETE_ATTR) if "data" in f else None
+                if reason is not None and not allow_incomplete:
+                    raise DatasetError(f"{path} is incomplete ({decode_attr(reason)}); train on the episodes it "
+                                       "holds with --allow-incomplete, or finish the run that writes it")
                 args = env_args_of(f)
                 task = args.get("olaf", {}).get("task", args.get("env_name"))
                 if self.task is None:

@@ -9,12 +9,13 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from olaf.data.hdf5 import open_dataset
+from olaf.data.hdf5 import decode_attr, open_dataset
 from olaf.data.interactions import CORRECTION_FIELDS, CORRECTIONS_KEY, INTV_LABEL_VALUES, INTV_LABELS_KEY
 from olaf.data.schema import (
     ACTION_DIM,
     ACTION_MODE_VALUES,
     EPISODE_PREFIX,
+    INCOMPLETE_ATTR,
     REQUIRED_EPISODE_KEYS,
     SCHEMA_ATTR,
     SCHEMA_VERSION,
@@ -31,6 +32,7 @@ class ValidationReport:
     samples: int = 0
     obs_keys: dict[str, tuple[int, ...]] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
+    incomplete: str = ""  # why the run that wrote it stopped early ("" : it finished)
 
     @property
     def ok(self) -> bool:
@@ -38,7 +40,8 @@ class ValidationReport:
 
     def summary(self) -> str:
         keys = ", ".join(f"{k}{list(v)}" for k, v in self.obs_keys.items())
-        return f"{self.path}: OK: {self.episodes} episodes, {self.samples} samples; obs: {keys}"
+        state = f"INCOMPLETE ({self.incomplete})" if self.incomplete else "OK"
+        return f"{self.path}: {state}: {self.episodes} episodes, {self.samples} samples; obs: {keys}"
 
 
 def _check_finite(report: ValidationReport, where: str, data: np.ndarray) -> None:
@@ -140,6 +143,7 @@ def validate_dataset(path: str | Path) -> ValidationReport:
         if not isinstance(f["data"], h5py.Group):
             report.problems.append("'data' is a dataset, not a group of episodes")
             return report
+        report.incomplete = str(decode_attr(f["data"].attrs.get(INCOMPLETE_ATTR, "")))
         data = f["data"]
         version = f.attrs.get(SCHEMA_ATTR)
         if version is None:
