@@ -4,6 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from olaf.cli import main
@@ -125,3 +126,27 @@ def test_an_incomplete_dataset_is_flagged_and_refused_for_training_unless_asked(
     result = _run(*args, "--out", str(tmp_path / "a"))
     assert result.returncode == 2 and "is incomplete" in result.stderr and "--allow-incomplete" in result.stderr
     assert _run(*args, "--out", str(tmp_path / "b"), "--allow-incomplete").returncode == 0
+
+
+@pytest.mark.parametrize("damage", ["no obs", "no num_samples", "env_args a list", "NaN action"])
+def test_train_refuses_a_damaged_dataset_in_one_line(damage: str, can_demos: Path, tmp_path: Path) -> None:
+    import json
+    import shutil
+
+    import h5py
+
+    path = tmp_path / "damaged.hdf5"
+    shutil.copy(can_demos, path)
+    with h5py.File(path, "a") as f:
+        episode = f["data/demo_0"]
+        if damage == "no obs":
+            del episode["obs"]
+        elif damage == "no num_samples":
+            del episode.attrs["num_samples"]
+        elif damage == "env_args a list":
+            f["data"].attrs["env_args"] = json.dumps(["PickPlaceCan"])
+        else:
+            episode["actions"][3, 1] = np.nan
+    result = _run("train", "--data", str(path), "--policy", "mlp-gmm", "--epochs", "1", "--steps-per-epoch", "1",
+                  "--out", str(tmp_path / "run"))
+    assert result.returncode == 2 and "invalid dataset" in result.stderr and "Traceback" not in result.stderr

@@ -174,3 +174,19 @@ def test_a_run_where_every_relabel_failed_exits_non_zero_and_counts_its_retries(
     assert result.returncode == 1 and "every one of the" in result.stderr and "Traceback" not in result.stderr
     stops = _stops(can_interactions)
     assert f"{stops} transport and" in result.stdout  # one retry per failed call, not "0 transport retries"
+
+
+def test_a_correction_no_entry_point_would_take_is_a_failed_relabel(can_interactions: Path, tmp_path: Path) -> None:
+    import shutil
+
+    import h5py
+
+    copy = tmp_path / "long.hdf5"
+    shutil.copy(can_interactions, copy)
+    with h5py.File(copy, "a") as f:
+        name = next(n for n in f["data"] if len(f["data"][n]["corrections"]["step"]))
+        f["data"][name]["corrections"]["text"][0] = "move left " * 300  # 3000 characters
+    summary = relabel(copy, tmp_path / "x.hdf5", RelabelConfig(critic="keyword"), progress=False, cache_dir=None)
+    assert summary.failed_stops == 1 and summary.stops == _stops(can_interactions)
+    episode = dict(iter_episodes(tmp_path / "x.hdf5"))[name]
+    assert "at most 500" in episode.tables["relabels"]["error"][0]

@@ -274,3 +274,47 @@ def test_a_busy_port_fails_in_one_line_and_leaves_the_dataset_alone(can_policy: 
         with pytest.raises(OlafError, match=f"cannot serve on 127.0.0.1:{port}"):
             serve(ServeConfig(task="can", policy=str(can_policy), out=str(out), port=port, overwrite=True))
     assert out.read_bytes() == b"an earlier session's data"
+
+
+def test_route_fuzz_gets_an_answer_every_time(can_policy: Path, tmp_path: Path) -> None:
+    """Bounded fuzz (fixed seed, 400 requests): random routes, methods, headers and bodies. Every
+    request gets a JSON answer with a 2xx/4xx status (no dropped connection, no 500), and the
+    session still answers afterwards; whatever episodes it saved are valid."""
+    import http.client
+
+    from olaf.data.validate import check_dataset
+
+    out = tmp_path / "fuzz.hdf5"
+    base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(out), port=0, hz=0,
+                                              max_stops=1))
+    port = server.server_address[1]
+    rng = np.random.default_rng(0)
+    routes = ["/api/start", "/api/stop", "/api/correct", "/api/keys", "/api/release", "/api/state", "/api/frame.png",
+              "/api/video", "/", "/api/nope", "/../etc/passwd"]
+    bodies = [b"", b"{}", b"[]", b"null", b'"text"', b"{", b"\xff\xfe", b'{"text": 5}', b'{"text": "go left"}',
+              b'{"text": "\\u0000"}', b'{"pressed": "w"}', b'{"pressed": [1, 2]}', b'{"pressed": ["left"]}',
+              b'{"gripper_closed": "yes"}', b'{"take_over": [1]}', b"[" * 1500 + b"]" * 1500]
+    statuses = []
+    try:
+        for _ in range(400):
+            method = "GET" if rng.random() < 0.3 else "POST"
+            body = bodies[rng.integers(len(bodies))] if method == "POST" else b""
+            headers = {"Content-Type": rng.choice(["application/json", "text/plain", "application/json; charset=x"])}
+            if rng.random() < 0.2:
+                headers["X-Olaf-Driver"] = rng.choice(["", "x" * 200, "driver"])
+            connection = http.client.HTTPConnection("127.0.0.1", port, timeout=20)
+            path = routes[rng.integers(len(routes))] + rng.choice(["", "?name=../../x", "?token=&a=%ff"])
+            connection.request(method, path, body=body, headers=headers)
+            response = connection.getresponse()
+            payload = response.read()
+            connection.close()
+            statuses.append(response.status)
+            assert response.status < 500, (method, path, body[:40], payload[:200])
+        with urllib.request.urlopen(base + "/api/state", timeout=10) as response:
+            assert response.status == 200 and "status" in json.loads(response.read())
+    finally:
+        server.shutdown()
+        thread.join(30)
+    assert len(statuses) == 400 and {200, 400, 404} <= set(statuses)
+    if out.exists():
+        check_dataset(out)

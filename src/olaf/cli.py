@@ -70,6 +70,14 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return 1 if failed else (3 if incomplete else 0)  # 3: valid, but a run that stopped early
 
 
+def _cmd_fold(args: argparse.Namespace) -> int:
+    from olaf.data.hdf5 import fold_index
+
+    for path in args.files:
+        print(f"{path}: folded {fold_index(path)} episodes into one file (still marked incomplete)")
+    return 0
+
+
 def _critic_options(pairs: list[str]) -> dict:
     options = _parse_overrides(pairs)
     for key in options:
@@ -277,6 +285,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("validate", help="check dataset files and name what is wrong (exit 1 invalid, 3 incomplete)")
     p.add_argument("files", nargs="+", help="HDF5 dataset files")
     p.set_defaults(func=_cmd_validate)
+
+    p = sub.add_parser("fold", help="make a killed run's dataset (an index of shards) one self-contained file")
+    p.add_argument("files", nargs="+", help="HDF5 dataset files left by a killed run")
+    p.set_defaults(func=_cmd_fold)
 
     p = sub.add_parser("train", help="behaviour cloning on one or more datasets")
     p.add_argument("--data", action="append", required=True, help="HDF5 dataset (repeat for several)")

@@ -34,6 +34,7 @@ from olaf.data.interactions import (
     RELABELS_KEY,
     STATUS_KEY,
     RelabelStatus,
+    check_correction,
     dataset_k,
     label_episode,
     not_interaction,
@@ -112,6 +113,18 @@ class RelabelSummary:
                 f"({self.failed_steps} steps kept their actions)\ncritic: {self.ledger.text()}")
 
 
+def _refusal(correction: str) -> str:
+    """Why the critic is not asked about this correction ("" : it is), by the same rule every
+    entry point applies (olaf.data.interactions.check_correction); no feedback is never refused."""
+    if not correction:
+        return ""
+    try:
+        check_correction(correction)
+    except OlafError as exc:
+        return f"correction refused: {exc}"
+    return ""
+
+
 def _decision_record(decision: Decision) -> dict[str, Any]:
     return {"ok": decision.ok, "index": decision.index, "grip": decision.grip, "action_ints": decision.action_ints,
             "error": decision.error}
@@ -133,7 +146,10 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
         steps = pre_intervention_steps(episode.action_modes, stop["step"], k)
         correction = stop["text"] if config.feedback else ""
         decisions: dict[int, Decision] = {}
-        if config.mode == "basic" or not steps:
+        refused = _refusal(correction)
+        if refused:  # a correction no entry point would have taken (a dataset from elsewhere): a failed relabel
+            decisions = {i: Decision(False, error=refused) for i in steps}
+        elif config.mode == "basic" or not steps:
             query = stop_query(env, episode, stop, k, correction)
             decision = critic.decide(query)
             decisions = {i: decision for i in steps}

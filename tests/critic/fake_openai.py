@@ -1,8 +1,9 @@
 """A local HTTP server that answers like the OpenAI chat completions API, from a script.
 
-Each scripted reply is one of: a string (the message content), ("status", code, retry_after),
-("sleep", seconds, content) (answer late: a client timeout), ("raw", bytes) (a body that is not
-a chat completion). When the script runs out, ``default`` answers.
+Each scripted reply is one of: a string (the message content), ("status", code, retry_after[,
+body]), ("sleep", seconds, content) (answer late: a client timeout), ("raw", bytes) (a body that
+is not a chat completion), ("drip", seconds_per_byte, content) (a valid answer sent one byte at
+a time). When the script runs out, ``default`` answers.
 """
 
 from __future__ import annotations
@@ -44,6 +45,9 @@ class FakeOpenAI:
                 if isinstance(reply, tuple) and reply[0] == "sleep":
                     time.sleep(reply[1])
                     reply = reply[2]
+                drip = None
+                if isinstance(reply, tuple) and reply[0] == "drip":  # a valid answer, a byte at a time
+                    drip, reply = reply[1], reply[2]
                 if isinstance(reply, tuple) and reply[0] == "raw":
                     payload = reply[1]
                 else:
@@ -54,8 +58,14 @@ class FakeOpenAI:
                 self.send_header("Content-Length", str(len(payload)))
                 self.end_headers()
                 try:
-                    self.wfile.write(payload)
-                except BrokenPipeError:
+                    if drip is None:
+                        self.wfile.write(payload)
+                    else:
+                        for i in range(len(payload)):
+                            self.wfile.write(payload[i:i + 1])
+                            self.wfile.flush()
+                            time.sleep(drip)
+                except (BrokenPipeError, ConnectionResetError):
                     pass
 
         self.httpd = ThreadingHTTPServer(("127.0.0.1", 0), Handler)

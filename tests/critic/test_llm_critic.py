@@ -13,6 +13,7 @@ from olaf.critic.cache import Cache
 from olaf.critic.llm import LLMCritic
 from olaf.critic.proposals import Proposal
 from olaf.critic.scene import parse_state_text, scene_from_state
+from olaf.errors import OlafError
 
 STATE = "Robot Position: [2 -25 89]\nRobot Angles: [-1 -3 1]\nCan Position: [3 -21 84]\nGripper Opening: [71]"
 
@@ -148,3 +149,33 @@ def test_bad_key_stops_the_run() -> None:
     with FakeOpenAI(default=("status", 401)) as server:
         with pytest.raises(BackendConfigError, match="API key was refused"):
             _critic(server).decide(_query())
+
+
+def test_drip_fed_huge_and_over_budget_answers_are_cut_off() -> None:
+    import time
+
+    from olaf.critic.backends import TransportError
+
+    messages = [{"role": "user", "content": "hi"}]
+    with FakeOpenAI([("drip", 0.02, "x" * 50)]) as server:  # each byte arrives well within the socket timeout
+        backend = OpenAIBackend(base_url=server.url, model="m", timeout=5.0, deadline=1.0, backoff=0.01)
+        start = time.monotonic()
+        with pytest.raises(TransportError, match="deadline"):
+            backend.complete(messages, 0.5)
+        assert time.monotonic() - start < 3.0
+    huge = json.dumps({"choices": [{"message": {"content": "y" * 3_000_000}}]}).encode()
+    with FakeOpenAI([("raw", huge)]) as server:
+        backend = OpenAIBackend(base_url=server.url, model="m", max_response_bytes=1_000_000, backoff=0.01)
+        with pytest.raises(TransportError, match="over 1000000 bytes"):
+            backend.complete(messages, 0.5)
+    with FakeOpenAI([("sleep", 2.0, "slow"), "fast"]) as server:
+        backend = OpenAIBackend(base_url=server.url, model="m", run_deadline=0.5, backoff=0.01)
+        start = time.monotonic()
+        with pytest.raises(TransportError):  # the run's budget also bounds the call that spends it
+            backend.complete(messages, 0.5)
+        assert time.monotonic() - start < 1.5
+        with pytest.raises(TransportError, match="budget is spent"):
+            backend.complete(messages, 0.5)
+        assert len(server.requests) == 1  # and no further call goes out
+    with pytest.raises(OlafError, match="deadline must be > 0"):
+        OpenAIBackend(base_url="http://127.0.0.1:1/v1", deadline=0)

@@ -204,6 +204,17 @@ def test_killed_collection_leaves_a_valid_file(tmp_path: Path) -> None:
     report = check_dataset(out)  # the index links the shards that were finished
     assert report.episodes >= 2 and "killed" in report.incomplete
     assert len(list(iter_episodes(out))) == report.episodes
+    before = [e.actions for _, e in iter_episodes(out)]
+    folded = subprocess.run([sys.executable, "-m", "olaf.cli", "fold", str(out)], capture_output=True, text=True,
+                            timeout=60)
+    assert folded.returncode == 0 and f"folded {report.episodes} episodes" in folded.stdout
+    assert not out.with_name(out.name + ".parts").exists()  # self-contained now
+    moved = tmp_path / "elsewhere" / "demos.hdf5"
+    moved.parent.mkdir()
+    out.rename(moved)
+    again = check_dataset(moved)
+    assert again.episodes == report.episodes and "stopped without finishing" in again.incomplete
+    assert all(np.array_equal(a, e.actions) for a, (_, e) in zip(before, iter_episodes(moved)))
 
 
 def test_interrupts_wait_for_the_write_to_finish() -> None:
@@ -218,3 +229,43 @@ def test_interrupts_wait_for_the_write_to_finish() -> None:
             finished = True
     signal.signal(signal.SIGINT, previous)
     assert finished
+
+
+def test_an_altered_episode_fails_its_checksum(tmp_path: Path) -> None:
+    path = tmp_path / "d.hdf5"
+    with DatasetWriter(path, ENV_ARGS) as writer:
+        writer.add(_episode(6, 0))
+        writer.add(_episode(6, 1))
+    assert check_dataset(path).episodes == 2
+    with h5py.File(path, "a") as f:  # a valid HDF5 file, one value changed
+        f["data/demo_1/actions"][2, 0] += 0.5
+    problems = validate_dataset(path).problems
+    assert problems == ["data/demo_1: checksum mismatch (the episode was altered or corrupted after it was written)"]
+
+
+def test_mutated_files_are_flagged_in_one_line_never_a_traceback(can_demos: Path, tmp_path: Path) -> None:
+    """Bounded fuzz (fixed seed): flip bytes in a real dataset; validate must flag it or say in one
+    line that it cannot read it, and must never raise anything else."""
+    original = can_demos.read_bytes()
+    rng = np.random.default_rng(0)
+    flagged = readable_ok = 0
+    for trial in range(30):
+        data = bytearray(original)
+        count = 2000 if trial == 0 else int(rng.integers(1, 64))
+        start = len(data) // 2 if trial == 0 else int(rng.integers(0, len(data) - count))
+        for i in range(start, start + count):
+            data[i] ^= 0xFF if trial == 0 else int(rng.integers(1, 256))
+        path = tmp_path / f"m{trial}.hdf5"
+        path.write_bytes(bytes(data))
+        try:
+            report = validate_dataset(path)
+        except OlafError:
+            flagged += 1
+            continue
+        if report.ok:
+            readable_ok += 1
+        else:
+            flagged += 1
+        if trial == 0:
+            assert not report.ok, "2000 flipped bytes mid-file must not pass"
+    assert flagged + readable_ok == 30 and flagged >= 20, (flagged, readable_ok)

@@ -13,6 +13,7 @@ message.
 
 from __future__ import annotations
 
+import http.client
 import json
 import os
 import random
@@ -63,8 +64,17 @@ class OpenAIBackend:
     backoff: float = 1.0  # seconds, doubled per retry (with jitter)
     max_tokens: int = 1024
     extra_body: dict[str, Any] = field(default_factory=dict)
+    deadline: float = 120.0  # seconds for one call, retries and a slow (drip-fed) answer included
+    max_response_bytes: int = 1_000_000  # an answer larger than this is refused, not stored
+    run_deadline: float = 3600.0  # seconds of LLM time this backend may spend in one run
+    max_run_bytes: int = 50_000_000  # bytes of answers it may read in one run
 
     def __post_init__(self) -> None:
+        for name in ("timeout", "deadline", "max_response_bytes", "run_deadline", "max_run_bytes"):
+            if not getattr(self, name) > 0:
+                raise OlafError(f"openai critic option {name} must be > 0, got {getattr(self, name)}")
+        self._spent_seconds = 0.0
+        self._spent_bytes = 0
         self.base_url = (self.base_url or os.environ.get("OLAF_LLM_BASE_URL") or os.environ.get("OPENAI_BASE_URL")
                          or "https://api.openai.com/v1").rstrip("/")
         self.model = self.model or os.environ.get("OLAF_LLM_MODEL") or "gpt-4o-mini"
@@ -96,14 +106,53 @@ class OpenAIBackend:
             body["response_format"] = response_format
         data = json.dumps(body).encode()
         url = f"{self.base_url}/chat/completions"
-        last = ""
+        start = time.monotonic()
+        try:
+            return self._complete(url, data, start + min(self.deadline, self._run_seconds_left()))
+        finally:
+            self._spent_seconds += time.monotonic() - start
+
+    def _run_seconds_left(self) -> float:
+        left = self.run_deadline - self._spent_seconds
+        if left <= 0 or self._spent_bytes >= self.max_run_bytes:
+            raise TransportError(f"this run's LLM budget is spent ({self._spent_seconds:.0f} s of "
+                                 f"{self.run_deadline:g} s, {self._spent_bytes} of {self.max_run_bytes} bytes): "
+                                 "no more calls")
+        return left
+
+    def _read(self, response: Any, deadline: float, url: str, attempt: int) -> bytes:
+        """The body, read in chunks against the call's deadline and the size caps."""
+        chunks, size = [], 0
+        while True:
+            if time.monotonic() > deadline:
+                raise TransportError(f"{url}: the answer was still arriving after the call's deadline "
+                                     f"({self.deadline:g} s)", retries=attempt)
+            chunk = response.read1(65536) if hasattr(response, "read1") else response.read(65536)
+            if not chunk:
+                return b"".join(chunks)
+            size += len(chunk)
+            self._spent_bytes += len(chunk)
+            if size > self.max_response_bytes or self._spent_bytes > self.max_run_bytes:
+                raise TransportError(f"{url}: the answer is over {self.max_response_bytes} bytes (or the run's "
+                                     f"{self.max_run_bytes}): refused", retries=attempt)
+            chunks.append(chunk)
+
+    def _complete(self, url: str, data: bytes, deadline: float) -> Completion:
+        last, tried = "", 0
         for attempt in range(self.max_retries + 1):
             if attempt:
-                time.sleep(self._delay(attempt, last))
+                pause = self._delay(attempt, last)
+                if time.monotonic() + pause > deadline:
+                    break
+                time.sleep(pause)
             request = urllib.request.Request(url, data=data, headers=self._headers(), method="POST")
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                break
+            tried += 1
             try:
-                with urllib.request.urlopen(request, timeout=self.timeout) as response:
-                    payload = response.read()
+                with urllib.request.urlopen(request, timeout=min(self.timeout, remaining)) as response:
+                    payload = self._read(response, deadline, url, attempt)
             except urllib.error.HTTPError as exc:
                 detail = self.redact(exc.read()[:300].decode(errors="replace"))
                 if exc.code in FATAL_STATUS:
@@ -113,7 +162,7 @@ class OpenAIBackend:
                     self._retry_after = exc.headers.get("Retry-After") if exc.headers else None
                     continue
                 raise TransportError(f"{url}: HTTP {exc.code}: {detail}", retries=attempt) from None
-            except (urllib.error.URLError, TimeoutError, ConnectionError) as exc:
+            except (urllib.error.URLError, TimeoutError, ConnectionError, http.client.HTTPException) as exc:
                 last = f"{type(exc).__name__}: {getattr(exc, 'reason', exc)}"
                 self._retry_after = None
                 continue
@@ -123,7 +172,8 @@ class OpenAIBackend:
                 return completion
             last = self.redact(f"a reply that is not a chat completion: {payload[:120]!r}")
             self._retry_after = None
-        raise TransportError(f"{url}: gave up after {self.max_retries + 1} attempts ({last})", retries=self.max_retries)
+        raise TransportError(f"{url}: gave up after {tried} attempts within the call's deadline of "
+                             f"{self.deadline:g} s ({last})", retries=max(tried - 1, 0))
 
     _retry_after: str | None = None
 

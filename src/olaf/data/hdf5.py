@@ -10,6 +10,7 @@ is killed. :meth:`DatasetWriter.close` then folds the shards into one self-conta
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import shutil
@@ -23,7 +24,15 @@ import h5py
 import numpy as np
 
 from olaf.data.episode import Episode
-from olaf.data.schema import INCOMPLETE_ATTR, SCHEMA_ATTR, SCHEMA_VERSION, STILL_RUNNING, episode_index, episode_name
+from olaf.data.schema import (
+    DIGEST_ATTR,
+    INCOMPLETE_ATTR,
+    SCHEMA_ATTR,
+    SCHEMA_VERSION,
+    STILL_RUNNING,
+    episode_index,
+    episode_name,
+)
 from olaf.errors import DatasetError, OlafError
 from olaf.files import atomic_write
 
@@ -68,6 +77,28 @@ def _write_episode(group: h5py.Group, episode: Episode, compress: bool) -> None:
     group.attrs["num_samples"] = len(episode)
     for name, value in episode.attrs.items():
         group.attrs[name] = json.dumps(value) if isinstance(value, (dict, list)) else value
+    group.attrs[DIGEST_ATTR] = episode_digest(group)
+
+
+def episode_digest(group: h5py.Group) -> str:
+    """sha256 of everything an episode holds as stored (every dataset's path, dtype, shape and
+    values, and its attributes), so ``validate`` can tell a corrupted or altered episode."""
+    digest = hashlib.sha256()
+
+    def visit(name: str, item: Any) -> None:
+        if isinstance(item, h5py.Dataset):
+            value = item[()]
+            digest.update(f"{name}|{item.dtype.str}|{item.shape}|".encode())
+            if item.dtype.kind == "O":
+                digest.update(b"\x00".join(v if isinstance(v, bytes) else str(v).encode() for v in np.ravel(value)))
+            else:
+                digest.update(np.ascontiguousarray(value).tobytes())
+
+    group.visititems(visit)
+    for key in sorted(group.attrs):
+        if key != DIGEST_ATTR:
+            digest.update(f"@{key}={group.attrs[key]!r}".encode())
+    return digest.hexdigest()
 
 
 def _write_root_attrs(data: h5py.Group, root: h5py.File, env_args: dict[str, Any], total: int,
@@ -237,3 +268,29 @@ def iter_episodes(path: str | Path) -> Iterator[tuple[str, Episode]]:
     with open_dataset(path) as f:
         for name in episode_names(f):
             yield name, read_episode(f["data"][name])
+
+
+def fold_index(path: str | Path) -> int:
+    """Make the index a killed run left behind (episodes as links into ``<path>.parts/``) one
+    self-contained file, atomically, and remove the shards; returns the episodes kept. The file
+    stays marked incomplete (the run did not finish)."""
+    path = Path(path)
+    parts = path.with_name(path.name + ".parts")
+    if not parts.is_dir():
+        raise DatasetError(f"{path}: no {parts.name}/ beside it: nothing to fold (the file is self-contained)")
+    with open_dataset(path) as f:
+        data = f["data"]
+        names = episode_names(f)
+        attrs = {key: decode_attr(value) for key, value in data.attrs.items() if key not in ("total", "env_args")}
+        env_args = env_args_of(f)
+        total = sum(int(data[name].attrs["num_samples"]) for name in names)
+    if attrs.get(INCOMPLETE_ATTR) == STILL_RUNNING:
+        attrs[INCOMPLETE_ATTR] = f"the run writing it stopped without finishing (killed?) after {len(names)} episodes"
+    with _signals_deferred(), atomic_write(path) as tmp, h5py.File(tmp, "w") as out:
+        group = out.create_group("data")
+        for name in names:
+            with h5py.File(parts / f"{name}.hdf5", "r") as shard:
+                shard.copy(shard[name], group, name=name)
+        _write_root_attrs(group, out, env_args, total, attrs)
+    shutil.rmtree(parts, ignore_errors=True)
+    return len(names)

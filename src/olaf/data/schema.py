@@ -18,6 +18,7 @@ from enum import IntEnum
 SCHEMA_VERSION = 1
 SCHEMA_ATTR = "olaf_schema_version"
 EPISODE_PREFIX = "demo_"
+DIGEST_ATTR = "olaf_sha256"  # episode attr: sha256 of the episode as stored (olaf.data.hdf5.episode_digest)
 # data attr: why the dataset holds fewer episodes than its run meant to write (absent: complete)
 INCOMPLETE_ATTR = "olaf_incomplete"
 STILL_RUNNING = "the run writing it has not finished, or was killed"

@@ -15,6 +15,7 @@ import numpy as np
 from olaf.data.hdf5 import decode_attr, env_args_of, episode_names, open_dataset
 from olaf.data.interactions import INTV_LABELS_KEY, STATUS_KEY, IntvLabel, RelabelStatus
 from olaf.data.schema import INCOMPLETE_ATTR, ActionMode
+from olaf.data.validate import check_dataset
 from olaf.errors import DatasetError
 
 WEIGHTS_KEY = "weights"
@@ -48,6 +49,7 @@ class SequenceDataset:
         self.env_args: dict | None = None
         offset = 0
         for path, scale in zip(paths, dataset_weights):
+            check_dataset(path)  # layout, shapes, NaN/inf, labels, checksums: one clear error, not a traceback
             with open_dataset(path) as f:
                 reason = f["data"].attrs.get(INCOMPLETE_ATTR) if "data" in f else None
                 if reason is not None and not allow_incomplete:

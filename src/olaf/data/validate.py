@@ -9,11 +9,12 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from olaf.data.hdf5 import decode_attr, open_dataset
+from olaf.data.hdf5 import decode_attr, episode_digest, open_dataset
 from olaf.data.interactions import CORRECTION_FIELDS, CORRECTIONS_KEY, INTV_LABEL_VALUES, INTV_LABELS_KEY
 from olaf.data.schema import (
     ACTION_DIM,
     ACTION_MODE_VALUES,
+    DIGEST_ATTR,
     EPISODE_PREFIX,
     INCOMPLETE_ATTR,
     REQUIRED_EPISODE_KEYS,
@@ -173,8 +174,12 @@ def validate_dataset(path: str | Path) -> ValidationReport:
                 continue
             try:
                 _check_episode(report, name, group)
-            except (OSError, KeyError) as exc:
-                report.problems.append(f"data/{name}: cannot be read ({exc})")
+                stored = group.attrs.get(DIGEST_ATTR)
+                if stored is not None and episode_digest(group) != decode_attr(stored):
+                    report.problems.append(f"data/{name}: checksum mismatch (the episode was altered or corrupted "
+                                           "after it was written)")
+            except (OSError, KeyError, ValueError, TypeError) as exc:
+                report.problems.append(f"data/{name}: cannot be read ({type(exc).__name__}: {exc})")
             report.episodes += 1
             if len(report.problems) >= MAX_PROBLEMS:
                 report.problems.append("(stopped after too many problems)")
