@@ -190,3 +190,20 @@ def test_a_correction_no_entry_point_would_take_is_a_failed_relabel(can_interact
     assert summary.failed_stops == 1 and summary.stops == _stops(can_interactions)
     episode = dict(iter_episodes(tmp_path / "x.hdf5"))[name]
     assert "at most 500" in episode.tables["relabels"]["error"][0]
+
+
+def test_a_run_stopped_by_a_refused_key_leaves_output_marked_incomplete(can_interactions: Path,
+                                                                       tmp_path: Path) -> None:
+    from olaf.critic.backends import BackendConfigError
+    from olaf.data.validate import validate_dataset
+
+    out = tmp_path / "stopped.hdf5"
+    answers = ["r", '{"grip": null}', "r", '{"action": 1}'] * 2  # two stops go through, then the key is refused
+    with FakeOpenAI(answers, default=("status", 401)) as server:
+        critic = LLMCritic(OpenAIBackend(base_url=server.url, model="m", backoff=0.01), Proposal())
+        with pytest.raises(BackendConfigError):
+            relabel(can_interactions, out, RelabelConfig(critic="openai"), progress=False, cache_dir=None,
+                    critic=critic)
+    report = validate_dataset(out)
+    assert report.ok and report.incomplete.startswith("stopped by an error after")
+    assert "BackendConfigError" in report.incomplete

@@ -315,6 +315,9 @@ def test_route_fuzz_gets_an_answer_every_time(can_policy: Path, tmp_path: Path) 
     finally:
         server.shutdown()
         thread.join(30)
+    import collections
+
+    print(f"\nroute fuzz: 400 requests, statuses {dict(sorted(collections.Counter(statuses).items()))}")
     assert len(statuses) == 400 and {200, 400, 404} <= set(statuses)
     if out.exists():
         check_dataset(out)

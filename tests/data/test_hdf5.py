@@ -268,4 +268,5 @@ def test_mutated_files_are_flagged_in_one_line_never_a_traceback(can_demos: Path
             flagged += 1
         if trial == 0:
             assert not report.ok, "2000 flipped bytes mid-file must not pass"
+    print(f"\nvalidate fuzz: 30 mutated files, {flagged} flagged (one line), {readable_ok} read as valid")
     assert flagged + readable_ok == 30 and flagged >= 20, (flagged, readable_ok)
