@@ -21,7 +21,8 @@ import h5py
 import numpy as np
 import torch
 
-TIMING_KEYS = {"seconds", "wall_seconds", "compute_seconds", "load_seconds", "seconds_per_correction", "time"}
+TIMING_KEYS = {"seconds", "wall_seconds", "compute_seconds", "started", "load_seconds", "seconds_per_correction",
+               "time"}
 
 
 def _strip(value):

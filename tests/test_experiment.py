@@ -128,6 +128,10 @@ def test_rerun_skips_finished_jobs_and_refuses_another_config(tiny_run: tuple[Pa
     assert time.time() - start < 30
     assert {p: p.stat().st_mtime_ns for p in markers} == stamps  # nothing recomputed
     assert again["summary"] == results["summary"]
+    runs = json.loads((out / "runs.json").read_text())
+    assert len(runs) >= 2 and again["runs"] == len(runs)  # wall time adds up over resumed runs
+    assert abs(again["wall_seconds"] - sum(r["seconds"] for r in runs)) < 1e-6
+    assert f"over {len(runs)} run(s)" in (out / "results.md").read_text()
     with pytest.raises(OlafError, match="different experiment.*interactions"):
         run_experiment(load_config("tiny", {"interactions": 4}), out, progress=False)
 

@@ -15,3 +15,13 @@ def test_every_task_has_calibrated_pretraining_defaults(task: str) -> None:
 def test_unknown_override_is_refused() -> None:
     with pytest.raises(TypeError):
         pretrain_defaults("can", demo_count=3)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", ["can", "square", "threading", "coffee"])
+def test_the_calibrated_pretrained_policy_succeeds_30_to_75_percent(task: str, tmp_path) -> None:
+    """The README's calibration claim, as it was measured: seed 0, the task's defaults, 30 rollouts."""
+    from olaf.pretrain import pretrain
+
+    metrics = pretrain(task, tmp_path, seed=0, eval_n=30, workers=2, progress=False)
+    assert 0.30 <= metrics["last_success_rate"] <= 0.75, metrics["evals"]

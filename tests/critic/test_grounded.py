@@ -75,3 +75,24 @@ def test_oracle_needs_privileged_intent_and_grounded_needs_onedim() -> None:
         GroundedCritic(OracleReader(), Proposal()).decide(_query("left"))
     with pytest.raises(OlafError, match="needs an LLM that writes actions"):
         GroundedCritic(KeywordReader(), Proposal("llm-gives"))
+
+
+def test_the_oracle_has_no_reference_where_the_intent_names_no_motion() -> None:
+    from olaf.critic.accuracy import evaluate_critic
+    from olaf.critic.grounded import NO_REFERENCE
+
+    still = _query("Don't close the gripper yet.", privileged={"gripper": "open", "motion": None, "target": None})
+    moving = _query("Go left.", privileged={"gripper": "keep", "motion": {"axis": "y", "sign": 1}, "target": None})
+    assert oracle_decision(still).error == NO_REFERENCE  # not the critics' own "toward" prior
+    assert oracle_decision(moving).ok and oracle_decision(moving).index == 1
+    report = evaluate_critic("keyword", [(still, "m"), (moving, "m")], progress=False)
+    data = report.to_dict()
+    assert data["no_reference"] == {"long": 1} and data["by_kind"]["long"]["stops"] == 1
+
+
+def test_no_guessed_defaults_a_turn_without_an_angle_or_a_state_without_robot_angles() -> None:
+    critic = GroundedCritic(KeywordReader(), Proposal())
+    decision = critic.decide(_query("Twist the gripper around."))  # the scene gives the can no angle
+    assert not decision.ok and "no angle" in decision.error
+    with pytest.raises(ValueError, match="no 'Robot Angles"):
+        scene_from_state(parse_state_text("Robot Position: [2 -25 89]\nCan Position: [3 -15 84]"))

@@ -181,10 +181,18 @@ def test_init_fine_tunes_a_checkpoint(can_demos: Path, can_policy: Path, tmp_pat
 
 
 def test_resume_may_change_speed_settings_but_not_the_run(can_demos: Path, tmp_path: Path) -> None:
-    config = TrainConfig(data=[str(can_demos)], policy="mlp-gmm", epochs=1, steps_per_epoch=2)
+    straight = TrainConfig(data=[str(can_demos)], policy="mlp-gmm", epochs=2, steps_per_epoch=3)
+    train(straight, tmp_path / "straight", progress=False)
+    config = TrainConfig(data=[str(can_demos)], policy="mlp-gmm", epochs=1, steps_per_epoch=3)
     train(config, tmp_path / "run", progress=False)
-    faster = TrainConfig(data=[str(can_demos)], policy="mlp-gmm", epochs=2, steps_per_epoch=2, eval_workers=4)
+    faster = TrainConfig(data=[str(can_demos)], policy="mlp-gmm", epochs=2, steps_per_epoch=4, eval_workers=4)
     with pytest.raises(OlafError, match="differs from this run's config"):
-        train(faster, tmp_path / "run", resume=True, progress=False)  # epochs differ
-    config.eval_workers, config.threads = 4, 2
-    train(config, tmp_path / "run", resume=True, progress=False)  # only eval_workers/threads differ
+        train(faster, tmp_path / "run", resume=True, progress=False)  # steps differ: another run
+    (tmp_path / "run" / "config.json").write_text((tmp_path / "straight" / "config.json").read_text())
+    resumed = TrainConfig(data=[str(can_demos)], policy="mlp-gmm", epochs=2, steps_per_epoch=3, eval_workers=4,
+                          threads=2)
+    train(resumed, tmp_path / "run", resume=True, progress=False)  # only eval_workers/threads differ
+    a, _ = load_policy(tmp_path / "straight")
+    b, _ = load_policy(tmp_path / "run")
+    for (name, pa), (_, pb) in zip(a.state_dict().items(), b.state_dict().items()):
+        torch.testing.assert_close(pa, pb, rtol=0, atol=0, msg=name)  # the same weights as never stopping

@@ -18,7 +18,7 @@ from tqdm import tqdm
 
 from olaf.critic import make_critic
 from olaf.critic.base import DEFAULT_PROTOCOL, Query, stop_query
-from olaf.critic.grounded import oracle_decision
+from olaf.critic.grounded import NO_REFERENCE, oracle_decision
 from olaf.critic.proposals import Proposal
 from olaf.data.hdf5 import env_args_of, episode_names, open_dataset, read_episode
 from olaf.data.interactions import dataset_k, stops_of
@@ -52,6 +52,7 @@ class CriticReport:
     calls: int = 0
     cache_hits: int = 0
     examples: list[dict[str, Any]] = field(default_factory=list)  # wrong choices, for reading
+    no_reference: collections.Counter = field(default_factory=collections.Counter)  # stops left out, per kind
 
     def to_dict(self) -> dict[str, Any]:
         def score(s: Score) -> dict[str, Any]:
@@ -63,7 +64,7 @@ class CriticReport:
                 "by_mistake": {f"{k}/{m}": score(s) for (k, m), s in self.by_mistake.items()},
                 "seconds_per_correction": self.seconds / max(stops, 1), "load_seconds": self.load_seconds,
                 "calls_per_correction": self.calls / max(stops, 1), "cache_hits": self.cache_hits,
-                "examples": self.examples[:20]}
+                "no_reference": dict(self.no_reference), "examples": self.examples[:20]}
 
 
 def load_queries(paths: list[str | Path], limit: int | None = None) -> list[tuple[Query, str]]:
@@ -106,6 +107,9 @@ def evaluate_critic(name: str, queries: list[tuple[Query, str]], proposal: Propo
     start = time.perf_counter()
     for query, mistake in tqdm(queries, desc=f"critic-eval {name}", unit="stop", disable=not progress):
         truth = oracle_decision(query)
+        if truth.error == NO_REFERENCE:  # nothing to score against: left out, counted
+            report.no_reference[query.kind] += 1
+            continue
         if no_feedback:
             query = Query(**{**query.__dict__, "correction": ""})
         decision = critic.decide(query)
@@ -123,13 +127,14 @@ def evaluate_critic(name: str, queries: list[tuple[Query, str]], proposal: Propo
 
 
 def markdown(reports: list[CriticReport]) -> str:
-    lines = ["| critic | feedback | stops | accuracy | move | gripper | failures | s / correction "
-             "| calls / correction |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| critic | feedback | stops scored | no reference (left out) | accuracy | move | gripper | failures "
+             "| s / correction | calls / correction |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for report in reports:
         data = report.to_dict()
         for kind, s in sorted(data["by_kind"].items()):
-            lines.append(f"| {report.critic} | {kind} | {s['stops']} | {s['accuracy']:.0%} | {s['move_accuracy']:.0%} "
+            lines.append(f"| {report.critic} | {kind} | {s['stops']} | {data['no_reference'].get(kind, 0)} "
+                         f"| {s['accuracy']:.0%} | {s['move_accuracy']:.0%} "
                          f"| {s['grip_accuracy']:.0%} | {s['failures']} | {data['seconds_per_correction']:.3f} "
                          f"| {data['calls_per_correction']:.2f} |")
     lines += ["", "| critic | feedback / mistake | stops | accuracy |", "|---|---|---|---|"]

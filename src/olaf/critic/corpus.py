@@ -1,10 +1,12 @@
 """A training corpus for the embedded critic's intent reader: corrections and their intents.
 
-Written independently of the simulated user's phrase book (``olaf.users.phrases``): its own
-verbs, direction words, hedges, clause orders, negations ("you're too far left" means go right)
-and distractor clauses that mention a direction the user does not ask for ("move left so you end
-up above the can" is *left*). Nouns are drawn from a broad list of household and lab objects, not
-from our tasks. Deterministic for a given seed.
+Its own verbs, direction words, hedges, clause orders, negations ("you're too far left" means go
+right) and distractor clauses that mention a direction the user does not ask for ("move left so
+you end up above the can" is *left*). It is NOT independent of the simulated user's phrase book
+(``olaf.users.phrases``): its noun list includes our tasks' objects (can, bin, lid, peg, ring,
+handle, pod, holder, needle, nut), its stage verbs overlap the phrasebook's, and some of its
+templates produce phrasebook sentences word for word (issue 19 measures and removes the
+overlap). Deterministic for a given seed.
 """
 
 from __future__ import annotations

@@ -138,13 +138,22 @@ class GroundedCritic:
                  "reader": detail, "move": list(move) if move else None}
         if move is None:
             self.ledger.failures += 1
-            return Decision(False, error="the scene names no object to move toward", audit=audit)
+            what = "no angle to turn toward" if intent.motion == "rotate" else "no object to move toward"
+            return Decision(False, error=f"the scene gives {what}", audit=audit)
         grip = gripper_value(intent.gripper, query.original)
         return Decision(True, index=move_index(move), grip=grip, audit=audit)
 
 
+NO_REFERENCE = "no reference: the user's intent names no motion"
+
+
 def oracle_decision(query: Query) -> Decision:
-    """What the oracle chooses for a query (for critic-eval)."""
+    """What the oracle chooses for a query (the reference critic-eval scores against). Where the
+    simulated user's intent names no motion ("don't close yet"), the oracle has no move of its
+    own; it does not borrow the critics' prior (that would score a critic against itself), it
+    answers :data:`NO_REFERENCE` and the stop is left out of the scores, counted."""
+    if query.privileged is not None and intent_from_simulated(query.privileged).motion == "none":
+        return Decision(False, error=NO_REFERENCE, audit={"critic": "oracle", "intent": dict(query.privileged)})
     return GroundedCritic(OracleReader(reference=True), Proposal()).decide(query)
 
 

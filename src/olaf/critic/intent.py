@@ -97,12 +97,12 @@ def toward(scene: Scene, name: str | None) -> tuple[str, int] | None:
     return ("z", 1 if delta[2] >= 0 else -1)
 
 
-def turn(scene: Scene, name: str | None) -> tuple[str, int]:
+def turn(scene: Scene, name: str | None) -> tuple[str, int] | None:
     """The sense of yaw that aligns the gripper with the object (a parallel gripper is symmetric
-    under half a turn), counterclockwise when the scene gives no angle."""
+    under half a turn); None when the scene gives no angle for it (no guessed default)."""
     key = scene.landmark(name) or scene.landmark(scene.stage_target)
     if key is None or key not in scene.yaws:
-        return ("yaw", 1)
+        return None
     diff = wrap_degrees(scene.yaws[key] - scene.robot_yaw, 180.0)
     return ("yaw", 1 if diff >= 0 else -1)
 

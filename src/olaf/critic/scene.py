@@ -58,9 +58,11 @@ def parse_state_text(text: str) -> dict[str, list[float]]:
 def scene_from_state(state: dict[str, list[float]], aliases: dict[str, str] | None = None, stage: str = "",
                      stage_target: str | None = None, holding: bool = False, stage_purpose: str = "") -> Scene:
     robot = state.get("Robot Position")
-    angles = state.get("Robot Angles", [0.0, 0.0, 0.0])
+    angles = state.get("Robot Angles")
     if robot is None or len(robot) != 3:
         raise ValueError("the textualized state has no 'Robot Position: [x y z]' line")
+    if angles is None or len(angles) != 3:  # no silent zeros: the yaw decides turns
+        raise ValueError("the textualized state has no 'Robot Angles: [roll pitch yaw]' line")
     landmarks, yaws = {}, {}
     for name, values in state.items():
         lowered = name.lower()

@@ -1,7 +1,7 @@
 """Every path of an experiment's results folder, in one place (the runner, stages, report and
 demo ask it; none builds a path by hand)::
 
-    <root>/config.json, results.json, results.md, curves_<task>.png, critic_cache/
+    <root>/config.json, runs.json, results.json, results.md, curves_<task>.png, critic_cache/
     <root>/<task>/seed<s>/<key>.done.json                 one marker per finished stage
     <root>/<task>/seed<s>/pretrain/demos.hdf5, policy/    the pretrain stage
     <root>/<task>/seed<s>/<key>.hdf5                      interaction sets and relabelings
@@ -35,6 +35,19 @@ class Layout:
     @property
     def results_md(self) -> Path:
         return self.root / "results.md"
+
+    @property
+    def runs(self) -> Path:
+        """Every run (and resumed run) of the experiment: when, how long (the wall times add up)."""
+        return self.root / "runs.json"
+
+    def read_runs(self) -> list[dict[str, Any]]:
+        if not self.runs.exists():
+            return []
+        try:
+            return list(json.loads(self.runs.read_text()))
+        except (json.JSONDecodeError, TypeError):
+            return []
 
     @property
     def critic_cache(self) -> Path:

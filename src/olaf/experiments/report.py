@@ -96,7 +96,8 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
                          + ", ".join(f"{k} {v}" for k, v in keep.items()) + " |")
     secs = results["compute_seconds"]
     lines += ["", "Compute (summed over jobs): " + ", ".join(f"{k} {v / 60:.1f} min" for k, v in secs.items())
-              + f"; wall time of the last run {results.get('wall_seconds', 0) / 60:.1f} min."]
+              + f"; wall time {results.get('wall_seconds', 0) / 60:.1f} min over {results.get('runs', 0)} run(s) "
+              "(resumed runs added up)."]
     if results["missing"]:
         lines += ["", f"Unfinished: {len(results['missing'])} job(s) (rerun the same command to finish them)."]
     return "\n".join(lines) + "\n"
@@ -156,10 +157,12 @@ def plot_curves(config: ExperimentConfig, results: dict[str, Any], layout: Layou
     return paths
 
 
-def write_report(config: ExperimentConfig, layout: Layout, wall_seconds: float = 0.0) -> dict[str, Any]:
+def write_report(config: ExperimentConfig, layout: Layout) -> dict[str, Any]:
     """``results.json``, ``results.md`` and the curves, from whatever has finished."""
     results = collect_results(config, layout)
-    results["wall_seconds"] = wall_seconds
+    runs = layout.read_runs()
+    results["wall_seconds"] = sum(float(r.get("seconds", 0.0)) for r in runs)  # over every (resumed) run
+    results["runs"] = len(runs)
     results["plots"] = [str(p) for p in plot_curves(config, results, layout)]
     write_json(layout.results_json, results)
     with atomic_write(layout.results_md) as tmp:
