@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from olaf.errors import OlafError
-from olaf.experiments.config import PRESETS, load_config
+from olaf.experiments.config import PRESETS, load_config, slug
 from olaf.experiments.plan import plan
 from olaf.experiments.runner import run_experiment
 
@@ -217,3 +217,23 @@ def test_multi_round_olaf_collects_again_with_the_updated_policy(tmp_path: Path)
     with open_dataset(folder / "round2" / "interactions.hdf5") as f:
         policy = decode_attr(f["data"].attrs["olaf_interact"])["policy"]
     assert policy.startswith(str(folder / "round1" / "train" / "epoch_"))
+
+
+def test_validation_chooses_the_checkpoint_and_shared_test_rollouts_score_it(tmp_path: Path) -> None:
+    from olaf.seeds import EVAL_SEED_BASE, VALIDATION_SEED_BASE
+
+    retrain = {"epochs": 2, "steps_per_epoch": 5, "eval_every": 1, "eval_n": 2, "select": "validation", "test_n": 3}
+    config = load_config("tiny", {"retrain": retrain})
+    results = run_experiment(config, tmp_path / "v", workers=2, progress=False)
+    assert not results["missing"]
+    for cell in results["cells"]:
+        metrics = json.loads((tmp_path / "v" / "can" / "seed0" / slug(cell["method"]) / "metrics.json").read_text())
+        assert {e["seed"] for e in metrics["evals"]} == {VALIDATION_SEED_BASE}  # choosing never sees test rollouts
+        assert cell["selected_epoch"] == metrics["best_epoch"] and cell["test_seed"] == EVAL_SEED_BASE
+        assert len(cell["test_outcomes"]) == 3 and cell["test_success_rate"] == sum(cell["test_outcomes"]) / 3
+    paired = results["paired"]["can"]["OLAF (long feedback)"]
+    assert paired["seeds"] == 1 and paired["rollouts"] == 3 and paired["low"] <= paired["mean"] <= paired["high"]
+    table = (tmp_path / "v" / "results.md").read_text()
+    assert "95% bootstrap interval" in table and "checkpoint chosen on validation rollouts" in table
+    with pytest.raises(OlafError, match="test_n"):
+        load_config("tiny", {"retrain": {**retrain, "test_n": 0}})

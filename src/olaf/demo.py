@@ -21,6 +21,7 @@ from olaf.critic.intent import ONEDIM_MOVES
 from olaf.experiments.config import load_config
 from olaf.experiments.layout import Layout
 from olaf.experiments.runner import run_experiment
+from olaf.stats import PairedDifference
 
 
 def _move_text(decision: dict) -> str:
@@ -67,10 +68,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     base = config.methods[0].name  # the table's baseline (BC); every other row is compared with it
     for method in config.methods[1:]:
         bc, olaf = summary[base], summary[method.name]
-        if bc["mean"] is not None and olaf["mean"] is not None:
+        paired = results.get("paired", {}).get(task, {}).get(method.name)
+        if paired:  # test rollouts shared by both: the gap with its 95% interval
+            print(f"{method.name} - {base}: {PairedDifference(**paired).text()}.")
+        elif bc["mean"] is not None and olaf["mean"] is not None:
             gap = 100 * (olaf["mean"] - bc["mean"])
-            print(f"{method.name} - {base}: {gap:+.1f} points (mean over {len(olaf['rates'])} seeds; per seed "
-                  f"{[round(100 * r) for r in olaf['rates']]} vs {[round(100 * r) for r in bc['rates']]}).")
+            print(f"{method.name} - {base}: {gap:+.1f} points (mean over {len(olaf['rates'])} seeds, best over "
+                  f"checkpoints, no interval; per seed {[round(100 * r) for r in olaf['rates']]} vs "
+                  f"{[round(100 * r) for r in bc['rates']]}).")
     print(f"Plot: {layout.curves(task)}. Everything is in {layout.root}/ ({(time.time() - start) / 60:.1f} min).")
     return 1 if results["missing"] else 0
 

@@ -12,12 +12,13 @@ from dataclasses import asdict
 from pathlib import Path
 
 from olaf.envs import pretrain_defaults
+from olaf.seeds import EVAL_SEED_BASE
 from olaf.train import TrainConfig
 
 
 def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Path | None = None,
                    epochs: int | None = None, steps_per_epoch: int | None = None, eval_every: int = 0,
-                   eval_n: int = 50, eval_workers: int = 1, scheme: str = "uniform",
+                   eval_n: int = 50, eval_seed: int = EVAL_SEED_BASE, eval_workers: int = 1, scheme: str = "uniform",
                    scheme_options: dict[str, float] | None = None, init: str | Path | None = None,
                    allow_incomplete: bool = False) -> TrainConfig:
     """The training config for retraining on ``data`` (demos first, then interaction datasets)."""
@@ -31,6 +32,6 @@ def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Pat
     return TrainConfig(data=[str(d) for d in data], policy=policy, preset=preset, policy_overrides=overrides,
                        seed=seed, epochs=epochs or settings.epochs,
                        steps_per_epoch=steps_per_epoch or settings.steps_per_epoch, eval_every=eval_every,
-                       eval_n=eval_n, eval_workers=eval_workers, scheme=scheme,
+                       eval_n=eval_n, eval_seed=eval_seed, eval_workers=eval_workers, scheme=scheme,
                        scheme_options=dict(scheme_options or {}), init=None if init is None else str(init),
                        allow_incomplete=allow_incomplete)

@@ -3,12 +3,14 @@
 A pipeline seed ``s`` (an experiment's seed, ``--seed``) gives demos ``s * 1000 + i``, interaction
 episodes ``200000 + s * 10000 + i`` (the page's ``+ 5000``), and multi-round OLAF's round ``r``
 collects with pipeline seed ``s * 100 + r``. Evaluation rollouts use ``100000 + i`` for every
-policy, so that methods are compared on the same episodes.
+policy, so that methods are compared on the same episodes; checkpoints are chosen on validation
+rollouts ``150000 + i``, which no score is reported on.
 """
 
 from __future__ import annotations
 
-EVAL_SEED_BASE = 100_000  # evaluation episodes never reuse the seeds demos are collected with
+EVAL_SEED_BASE = 100_000  # evaluation (test) episodes never reuse the seeds demos are collected with
+VALIDATION_SEED_BASE = 150_000  # checkpoint selection's rollouts: apart from the test rollouts
 INTERACT_SEED_BASE = 200_000  # apart from demo (0..) and evaluation (100000..) seeds
 DEMO_SEED_STRIDE = 1_000  # demos of pipeline seed s: s * 1000 + i
 INTERACT_SEED_STRIDE = 10_000  # interaction episodes of pipeline seed s: 200000 + s * 10000 + i

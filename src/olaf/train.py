@@ -28,6 +28,7 @@ from olaf.policies import POLICY_CONFIGS
 from olaf.policies.base import BCPolicy, Normalization
 from olaf.policies.checkpoint import build_policy, load_policy, read_checkpoint, save_checkpoint
 from olaf.policies.weighting import check_scheme, class_mix, scheme_weights
+from olaf.seeds import EVAL_SEED_BASE
 
 if TYPE_CHECKING:
     from olaf.evaluate import Rollouts
@@ -51,6 +52,7 @@ class TrainConfig:
     init: str | None = None  # start from this checkpoint's weights (None: from scratch)
     eval_every: int = 0
     eval_n: int = 50
+    eval_seed: int = EVAL_SEED_BASE  # the first rollout seed of every evaluation during training
     eval_workers: int = 1
     eval_horizon: int | None = None
     threads: int = 1
@@ -202,10 +204,11 @@ def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite:
         if config.eval_every and (epoch % config.eval_every == 0 or epoch == config.epochs):
             ckpt = out / f"epoch_{epoch}.pt"
             save_checkpoint(ckpt, policy, data.task, data.env_args)
-            result = evaluate(ckpt, data.task, n=config.eval_n, horizon=config.eval_horizon, progress=progress,
-                              rollouts=rollouts or Rollouts(config.eval_workers))
+            result = evaluate(ckpt, data.task, n=config.eval_n, seed=config.eval_seed, horizon=config.eval_horizon,
+                              progress=progress, rollouts=rollouts or Rollouts(config.eval_workers))
             metrics["evals"].append({"epoch": epoch, "success_rate": result.success_rate,
-                                     "successes": result.successes, "n": result.n})
+                                     "successes": result.successes, "n": result.n, "seed": config.eval_seed,
+                                     "outcomes": [int(e["success"]) for e in result.episodes]})
             metrics.update(_summary(metrics["evals"]))
             state["metrics"] = metrics
             save_checkpoint(last, policy, data.task, data.env_args, train_state=state)

@@ -27,6 +27,7 @@ from olaf.seeds import check_pipeline_seed
 from olaf.users.base import FEEDBACK_KINDS
 
 INITS = ("scratch", "pretrained")
+SELECTIONS = ("best", "validation")
 PRESETS = ("table1", "table2", "table4", "table5", "demo", "tiny")
 
 
@@ -69,10 +70,20 @@ class RetrainSpec:
     eval_every: int = 10
     eval_n: int = 50
     init: str = "scratch"  # or "pretrained": fine-tune the pretrained policy
+    # "best": a cell scores its best checkpoint on the rollouts that chose it (the paper's protocol,
+    # optimistic); "validation": the checkpoint is chosen on validation rollouts (their own seeds)
+    # and scored on test_n test rollouts that every method shares
+    select: str = "best"
+    test_n: int = 0
 
     def __post_init__(self) -> None:
         if self.init not in INITS:
             raise ValueError(f"retrain.init must be one of {INITS}, got {self.init!r}")
+        if self.select not in SELECTIONS:
+            raise ValueError(f"retrain.select must be one of {SELECTIONS}, got {self.select!r}")
+        if (self.select == "validation") != (self.test_n > 0):
+            raise ValueError("retrain.test_n (test rollouts) must be > 0 exactly when retrain.select is "
+                             f"'validation', got select {self.select!r} and test_n {self.test_n}")
         for name in ("eval_every", "eval_n"):
             if getattr(self, name) < 1:
                 raise ValueError(f"retrain.{name} must be >= 1, got {getattr(self, name)}")

@@ -13,6 +13,7 @@ from olaf.experiments.config import ExperimentConfig
 from olaf.experiments.layout import Layout
 from olaf.experiments.plan import plan
 from olaf.files import atomic_write, write_json
+from olaf.stats import PairedDifference, paired_bootstrap
 
 PRETRAINED_ROW = "Pretrained policy"
 
@@ -29,8 +30,7 @@ def collect_results(config: ExperimentConfig, layout: Layout) -> dict[str, Any]:
     for task in config.tasks:
         rows = {PRETRAINED_ROW: [pretrained[(task, seed)] for seed in config.seeds if (task, seed) in pretrained]}
         for method in config.methods:
-            rows[method.name] = [c["best_success_rate"] for c in cells
-                                 if c["task"] == task and c["method"] == method.name]
+            rows[method.name] = [cell_score(c) for c in cells if c["task"] == task and c["method"] == method.name]
         summary[task] = {name: {"rates": rates, "mean": float(np.mean(rates)) if rates else None,
                                 "std": float(np.std(rates)) if rates else None} for name, rates in rows.items()}
     seconds: dict[str, float] = {}
@@ -39,13 +39,34 @@ def collect_results(config: ExperimentConfig, layout: Layout) -> dict[str, Any]:
             seconds[s.kind] = seconds.get(s.kind, 0.0) + float(done[s.label].get("seconds", 0.0))
     stats = [done[s.label] | {"key": s.key, "task": s.task, "seed": s.seed}
              for s in finished if s.kind in ("interact", "relabel")]
+    paired = {task: {m.name: paired_test(cells, task, m.name, config.methods[0].name).__dict__
+                     for m in config.methods[1:] if paired_test(cells, task, m.name, config.methods[0].name)}
+              for task in config.tasks}
     return {"name": config.name, "description": config.description, "summary": summary, "cells": cells,
-            "data": stats, "missing": missing, "compute_seconds": seconds}
+            "paired": paired, "data": stats, "missing": missing, "compute_seconds": seconds}
+
+
+def cell_score(cell: dict[str, Any]) -> float:
+    """A cell's success rate as the table reports it: its test score where its checkpoint was
+    chosen on validation rollouts, else its best over checkpoints (the paper's protocol)."""
+    return cell["test_success_rate"] if "test_success_rate" in cell else cell["best_success_rate"]
+
+
+def paired_test(cells: list[dict[str, Any]], task: str, method: str, base: str) -> PairedDifference | None:
+    """``method`` - ``base`` on the test rollouts both scored (same pipeline seeds, same rollout
+    seeds), with a bootstrap interval over seeds and rollouts; None without test outcomes."""
+    outcomes = {(c["method"], c["seed"]): c["test_outcomes"] for c in cells
+                if c["task"] == task and "test_outcomes" in c}
+    seeds = sorted(s for (name, s) in outcomes if name == method and (base, s) in outcomes)
+    if not seeds or len({len(outcomes[(method, s)]) for s in seeds} | {len(outcomes[(base, s)]) for s in seeds}) != 1:
+        return None
+    return paired_bootstrap(np.array([outcomes[(method, s)] for s in seeds]),
+                            np.array([outcomes[(base, s)] for s in seeds]))
 
 
 def paired_differences(results: dict[str, Any], task: str, method: str, base: str) -> np.ndarray:
-    """``method``'s best success minus ``base``'s, in points, for each seed both have finished."""
-    rates = {(c["method"], c["seed"]): c["best_success_rate"] for c in results["cells"] if c["task"] == task}
+    """``method``'s score minus ``base``'s, in points, for each seed both have finished."""
+    rates = {(c["method"], c["seed"]): cell_score(c) for c in results["cells"] if c["task"] == task}
     return 100 * np.array([rate - rates[(base, seed)] for (name, seed), rate in rates.items()
                            if name == method and (base, seed) in rates])
 
@@ -55,8 +76,15 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
     lines = [f"# {config.name}", ""]
     if config.description:
         lines += [config.description, ""]
-    lines += [f"Best success rate over checkpoints (every {config.retrain.eval_every} epochs, "
-              f"{config.retrain.eval_n} rollouts each), mean ± std over seeds {config.seeds}; critic "
+    retrain = config.retrain
+    if retrain.select == "validation":
+        protocol = (f"Success rate on {retrain.test_n} test rollouts (seeds shared by every method) of the checkpoint "
+                    f"chosen on validation rollouts (every {retrain.eval_every} epochs, {retrain.eval_n} rollouts "
+                    f"each, their own seeds)")
+    else:
+        protocol = (f"Best success rate over checkpoints (every {retrain.eval_every} epochs, {retrain.eval_n} "
+                    "rollouts each; optimistic: the same rollouts choose and score)")
+    lines += [f"{protocol}, mean ± std over seeds {config.seeds}; critic "
               f"`{config.critic}`; M = {config.demos or 'task default'} demos, N = {config.interactions} "
               f"interaction episodes, K = {config.k}. The pretrained policy is evaluated once "
               f"({config.pretrain_eval_n} rollouts).", ""]
@@ -81,12 +109,22 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
             diffs = paired_differences(results, task, method.name, base)
             row.append(f"{diffs.mean():+.1f} ± {diffs.std():.1f} ({len(diffs)} seeds)" if len(diffs) else "-")
         lines.append(f"| {method.name} | " + " | ".join(row) + " |")
-    lines += ["", "Per seed (best success, best epoch; training data: samples and share of batches per class):", "",
-              "| Task | Method | Seed | Best | Epoch | Last | Data |", "|---|---|---|---|---|---|---|"]
+    if any(results.get("paired", {}).get(task) for task in tasks):
+        lines += ["", f"Difference from {base} on the shared test rollouts, in points: mean [95% bootstrap interval, "
+                  "seeds and rollouts resampled] (McNemar's exact p over the paired episodes).", "",
+                  "| Method | " + " | ".join(t.capitalize() for t in tasks) + " |", "|---|" + "---|" * len(tasks)]
+        for method in config.methods[1:]:
+            cells = [results["paired"].get(task, {}).get(method.name) for task in tasks]
+            lines.append(f"| {method.name} | " + " | ".join(PairedDifference(**c).text() if c else "-"
+                                                          for c in cells) + " |")
+    lines += ["", "Per seed (best success over checkpoints and its epoch, last, test success of that checkpoint "
+              "where it was chosen on validation rollouts; training data: samples and share of batches per class):",
+              "", "| Task | Method | Seed | Best | Epoch | Last | Test | Data |", "|---|---|---|---|---|---|---|---|"]
     for cell in sorted(results["cells"], key=lambda c: (tasks.index(c["task"]), names.index(c["method"]), c["seed"])):
         mix = ", ".join(f"{k} {v['samples']} ({v['share']:.0%})" for k, v in cell["data"].items())
+        test = f"{cell['test_success_rate']:.0%}" if "test_success_rate" in cell else "-"
         lines.append(f"| {cell['task']} | {cell['method']} | {cell['seed']} | {cell['best_success_rate']:.0%} | "
-                     f"{cell['best_epoch']} | {cell['last_success_rate']:.0%} | {mix} |")
+                     f"{cell['best_epoch']} | {cell['last_success_rate']:.0%} | {test} | {mix} |")
     if results["data"]:
         lines += ["", "Interaction and relabeled data:", "", "| Task | Seed | Dataset | Numbers |", "|---|---|---|---|"]
         for d in results["data"]:

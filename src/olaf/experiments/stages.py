@@ -23,7 +23,7 @@ from olaf.experiments.layout import Layout
 from olaf.experiments.plan import InteractJob, RelabelJob, Stage, data_key
 from olaf.files import write_json
 from olaf.relabel import RelabelConfig
-from olaf.seeds import round_seed
+from olaf.seeds import EVAL_SEED_BASE, VALIDATION_SEED_BASE, round_seed
 
 
 class Interrupted(OlafError):
@@ -96,9 +96,11 @@ def _train(ctx: StageContext, task: str, seed: int, method: MethodSpec, data: li
     from olaf.train import train
 
     retrain = ctx.config.retrain
+    eval_seed = VALIDATION_SEED_BASE if retrain.select == "validation" else EVAL_SEED_BASE
     config = retrain_config(task, data, seed=seed, epochs=retrain.epochs, steps_per_epoch=retrain.steps_per_epoch,
-                            eval_every=retrain.eval_every, eval_n=retrain.eval_n, eval_workers=ctx.rollouts.workers,
-                            scheme=method.scheme, scheme_options=method.scheme_options, init=init)
+                            eval_every=retrain.eval_every, eval_n=retrain.eval_n, eval_seed=eval_seed,
+                            eval_workers=ctx.rollouts.workers, scheme=method.scheme,
+                            scheme_options=method.scheme_options, init=init)
     return train(config, out, resume=True, progress=ctx.progress, rollouts=ctx.rollouts)
 
 
@@ -133,11 +135,29 @@ def cell_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
                            "best_epoch": metrics["best_epoch"]})
     if not metrics.get("evals"):
         raise OlafError(f"{stage.label}: training ran no evaluation")
-    return {"task": stage.task, "seed": stage.seed, "method": method.name,
-            "best_success_rate": metrics["best_success_rate"], "best_epoch": metrics["best_epoch"],
-            "last_success_rate": metrics["last_success_rate"], "curve": curve, "rounds": rounds,
-            "final_loss": float(np.round(metrics["epochs"][-1]["loss"], 4)),
-            "rollouts": ctx.rollouts.describe(), "data": metrics["data"]}
+    result = {"task": stage.task, "seed": stage.seed, "method": method.name,
+              "best_success_rate": metrics["best_success_rate"], "best_epoch": metrics["best_epoch"],
+              "last_success_rate": metrics["last_success_rate"], "curve": curve, "rounds": rounds,
+              "final_loss": float(np.round(metrics["epochs"][-1]["loss"], 4)),
+              "rollouts": ctx.rollouts.describe(), "data": metrics["data"]}
+    if config.retrain.select == "validation":
+        run = folder if config.rounds == 1 else layout.round_dir(stage.task, stage.seed, method.slug, config.rounds)
+        result.update(_test(ctx, stage, metrics, run if config.rounds == 1 else run / "train"))
+    return result
+
+
+def _test(ctx: StageContext, stage: Stage, metrics: dict[str, Any], run: Path) -> dict[str, Any]:
+    """The checkpoint validation chose, scored once on the test rollouts every method shares."""
+    from olaf.evaluate import evaluate
+
+    chosen = run / f"epoch_{metrics['best_epoch']}.pt"
+    if not chosen.exists():
+        raise OlafError(f"{chosen} is missing (evaluations: {[e['epoch'] for e in metrics['evals']]})")
+    result = evaluate(chosen, stage.task, n=ctx.config.retrain.test_n, seed=EVAL_SEED_BASE, progress=ctx.progress,
+                      rollouts=ctx.rollouts)
+    return {"selected_epoch": metrics["best_epoch"], "validation_success_rate": metrics["best_success_rate"],
+            "test_success_rate": result.success_rate, "test_seed": EVAL_SEED_BASE,
+            "test_outcomes": [int(e["success"]) for e in result.episodes]}
 
 
 def _round(ctx: StageContext, stage: Stage, method: MethodSpec, r: int, data: list[str], policy: Path,

@@ -1,0 +1,61 @@
+"""Paired comparisons of success rates: a bootstrap confidence interval and an exact test.
+
+Methods compared on the same pipeline seeds (same pretrained policy and interactions) and the
+same evaluation rollout seeds give paired 0/1 outcomes ``(seeds, rollouts)``. The difference is
+only a result with its uncertainty: :func:`paired_bootstrap` resamples seeds, then rollouts
+within each seed (both sources of noise), and :func:`mcnemar_exact` tests the per-episode
+pairs (how often one method succeeds where the other fails).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class PairedDifference:
+    mean: float  # in points (percent)
+    low: float
+    high: float
+    level: float
+    seeds: int
+    rollouts: int
+    p_value: float  # McNemar's exact test over all paired episodes
+
+    def text(self) -> str:
+        return (f"{self.mean:+.1f} [{self.low:+.1f}, {self.high:+.1f}] (p = {self.p_value:.3f}; "
+                f"{self.seeds} seeds x {self.rollouts} rollouts)")
+
+
+def paired_bootstrap(a: np.ndarray, b: np.ndarray, n_boot: int = 10_000, level: float = 0.95,
+                     seed: int = 0) -> PairedDifference:
+    """``a - b`` in points for paired outcomes of shape (seeds, rollouts), with a hierarchical
+    bootstrap interval (seeds resampled, then rollouts within each resampled seed)."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    if a.shape != b.shape or a.ndim != 2 or 0 in a.shape:
+        raise ValueError(f"paired outcomes need the same (seeds, rollouts) shape, got {a.shape} and {b.shape}")
+    if not 0 < level < 1:
+        raise ValueError(f"level must be in (0, 1), got {level}")
+    d = a - b
+    seeds, rollouts = d.shape
+    rng = np.random.default_rng(seed)
+    pick_seeds = rng.integers(0, seeds, size=(n_boot, seeds))
+    pick_rollouts = rng.integers(0, rollouts, size=(n_boot, seeds, rollouts))
+    boot = d[pick_seeds[..., None], pick_rollouts].mean(axis=(1, 2))
+    low, high = np.quantile(boot, [(1 - level) / 2, 1 - (1 - level) / 2])
+    return PairedDifference(100 * float(d.mean()), 100 * float(low), 100 * float(high), level, seeds, rollouts,
+                            mcnemar_exact(a.ravel() > 0.5, b.ravel() > 0.5))
+
+
+def mcnemar_exact(a: np.ndarray, b: np.ndarray) -> float:
+    """Two-sided exact McNemar p-value for paired successes ``a`` and ``b`` (booleans)."""
+    a, b = np.asarray(a, dtype=bool), np.asarray(b, dtype=bool)
+    only_a, only_b = int(np.sum(a & ~b)), int(np.sum(~a & b))
+    n = only_a + only_b
+    if n == 0:
+        return 1.0
+    tail = sum(math.comb(n, k) for k in range(min(only_a, only_b) + 1)) / 2 ** n
+    return min(1.0, 2 * tail)

@@ -1,0 +1,38 @@
+import numpy as np
+import pytest
+
+from olaf.stats import mcnemar_exact, paired_bootstrap
+
+
+def test_the_interval_covers_a_known_difference_about_95_percent_of_the_time() -> None:
+    """Simulated paired outcomes whose true difference is +10 points: the 95% interval should
+    contain it in roughly 95% of repetitions (binomial tolerance), and exclude 0 most of the time."""
+    rng = np.random.default_rng(1)
+    covered = excludes_zero = 0
+    trials = 200
+    for t in range(trials):
+        seed_skill = rng.uniform(0.2, 0.6, size=(5, 1))  # seeds differ, as pretrained policies do
+        base = rng.random((5, 200)) < seed_skill
+        better = base | (rng.random((5, 200)) < 0.10 / (1 - seed_skill))  # +10 points in expectation
+        result = paired_bootstrap(better, base, n_boot=2000, seed=t)
+        truth = 100 * float(np.mean(0.10 / (1 - seed_skill) * (1 - seed_skill)))
+        covered += result.low <= truth <= result.high
+        excludes_zero += result.low > 0
+    assert 0.88 * trials <= covered <= trials
+    assert excludes_zero >= 0.9 * trials
+
+
+def test_no_difference_gives_an_interval_around_zero_and_a_large_p() -> None:
+    rng = np.random.default_rng(0)
+    a = rng.random((3, 200)) < 0.4
+    result = paired_bootstrap(a, a.copy())
+    assert result.mean == result.low == result.high == 0.0 and result.p_value == 1.0
+
+
+def test_mcnemar_on_hand_counts() -> None:
+    a = np.array([1] * 10 + [0] * 2 + [1] * 5, dtype=bool)
+    b = np.array([0] * 10 + [1] * 2 + [1] * 5, dtype=bool)
+    # 10 vs 2 discordant pairs: p = 2 * P(X <= 2), X ~ Bin(12, 0.5) = 2 * 79 / 4096
+    assert mcnemar_exact(a, b) == pytest.approx(2 * 79 / 4096)
+    with pytest.raises(ValueError, match="same"):
+        paired_bootstrap(np.zeros((2, 3)), np.zeros((2, 4)))
