@@ -1,8 +1,12 @@
 """Training samples/s of each policy preset, and rollout steps/s of a policy vs raw env stepping.
 
-    .venv/bin/python benchmarks/policy_speed.py --data demos.hdf5 [--threads 1] [--steps 30]
+    .venv/bin/python benchmarks/policy_speed.py --data demos.hdf5 [--threads 1] [--steps 30] \
+        [--devices cpu,cuda] [--precision bf16] [--images]
 
-Training: batches from the dataset through forward, backward and Adam, after 3 warm-up steps.
+Training: batches from the dataset through forward, backward and Adam, after 3 warm-up steps, on
+each of ``--devices`` side by side (``auto`` picks a GPU when torch sees one; a device torch
+cannot use is one clear error). ``--images`` also trains on the dataset's agentview camera (a
+dataset from ``collect-demos --cameras``).
 Rollouts: the same task stepped with random actions (env only) and with a trained policy choosing
 the actions (env + policy), in one run, so the ratio is the policy's cost on top of simulation.
 """
@@ -18,33 +22,48 @@ import torch
 
 from olaf.data.sequence import SequenceDataset
 from olaf.envs import make_env
+from olaf.errors import OlafError
 from olaf.policies import POLICY_CONFIGS
 from olaf.policies.base import BCPolicy, Normalization
 from olaf.policies.checkpoint import build_policy
+from olaf.policies.device import autocast, resolve_device
 from olaf.policies.runner import PolicyRunner
 
 
-def train_speed(policy_name: str, preset: str, data_path: str, steps: int) -> tuple[float, int, float, BCPolicy]:
-    config = POLICY_CONFIGS.load(policy_name).preset(preset)
+def train_speed(policy_name: str, preset: str, data_path: str, steps: int, device: torch.device | None = None,
+                precision: str = "fp32", images: bool = False) -> tuple[float, int, float, BCPolicy]:
+    overrides = {"obs_keys": ["object", "robot0_eef_pos", "agentview_image"]} if images else {}
+    config = POLICY_CONFIGS.load(policy_name).preset(preset, **overrides)
     data = SequenceDataset([data_path], config.obs_keys, config.history)
     policy = build_policy(policy_name, asdict(config), data.obs_shapes, Normalization.fit(data.obs))
+    device = device or torch.device("cpu")
+    policy.to(device)
     optimizer = torch.optim.Adam(policy.parameters(), lr=config.lr)
     rng = np.random.default_rng(0)
     policy.train()
 
     def step() -> None:
         obs, actions, _ = data.batch(rng.integers(0, len(data), config.batch_size))
-        loss = policy.nll({k: torch.as_tensor(v) for k, v in obs.items()}, torch.as_tensor(actions)).mean()
+        with autocast(device, precision):
+            loss = policy.nll({k: torch.as_tensor(v).to(device) for k, v in obs.items()},
+                              torch.as_tensor(actions).to(device)).float().mean()
         optimizer.zero_grad()
         loss.backward()
         optimizer.step()
 
+    def sync() -> None:
+        if device.type == "cuda":
+            torch.cuda.synchronize(device)
+
     for _ in range(3):
         step()
+    sync()
     start = time.perf_counter()
     for _ in range(steps):
         step()
+    sync()
     seconds = (time.perf_counter() - start) / steps
+    policy.to("cpu")
     n_params = sum(p.numel() for p in policy.parameters())
     return config.batch_size / seconds, n_params, seconds, policy
 
@@ -73,9 +92,23 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--steps", type=int, default=30)
     parser.add_argument("--rollout-steps", type=int, default=300)
+    parser.add_argument("--devices", default="cpu", help="comma-separated: cpu, auto, cuda, cuda:N, mps")
+    parser.add_argument("--precision", default="fp32", choices=["fp32", "bf16"])
+    parser.add_argument("--images", action="store_true", help="also train on the agentview camera")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    print(f"torch threads: {args.threads}\n")
+    devices = [resolve_device(name) for name in args.devices.split(",")]
+    print(f"torch threads: {args.threads}; devices {', '.join(map(str, devices))}; {args.precision}\n")
+    print("| policy | preset | observations | device | samples/s |")
+    print("|---|---|---|---|---|")
+    for name in ("mlp-gmm", "transformer-gmm"):
+        for preset in ("cpu", "gpu"):
+            for images in (False, True) if args.images else (False,):
+                for device in devices:
+                    samples, *_ = train_speed(name, preset, args.data, args.steps, device, args.precision, images)
+                    print(f"| {name} | {preset} | {'low-dim + agentview' if images else 'low-dim'} | {device} | "
+                          f"{samples:.0f} |", flush=True)
+    print()
     print("| policy | preset | parameters | batch | s/step | samples/s | env steps/s (random) | "
           "env+policy steps/s | ratio |")
     print("|---|---|---|---|---|---|---|---|---|")
@@ -90,4 +123,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except OlafError as exc:
+        raise SystemExit(f"policy_speed: {exc}") from None

@@ -152,6 +152,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         seed=args.seed, weighting=args.weighting, eval_every=args.eval_every, eval_n=args.eval_n,
         eval_workers=args.workers, threads=args.threads, scheme=args.scheme,
         scheme_options=_parse_overrides(args.scheme_option), init=args.init, allow_incomplete=args.allow_incomplete,
+        device=args.device, precision=args.precision,
     )
     metrics = train(config, args.out, resume=args.resume, overwrite=args.overwrite)
     summary = {k: v for k, v in metrics.items() if k not in ("epochs", "evals")}
@@ -311,6 +312,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheme-option", action="append", default=[], metavar="KEY=VALUE",
                    help="weighting option (olaf-sirius: preintv_ratio)")
     p.add_argument("--init", help="start from this checkpoint (fine-tune) instead of from scratch")
+    p.add_argument("--device", default="auto", help="auto (default: a GPU if torch sees one), cpu, cuda, cuda:N, mps")
+    p.add_argument("--precision", default="fp32", choices=["fp32", "bf16"], help="bf16: autocast the forward pass")
     p.add_argument("--allow-incomplete", action="store_true",
                    help="train on datasets whose run stopped early (interrupted, failed, killed)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from last.pt")

@@ -20,7 +20,7 @@ def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Pat
                    epochs: int | None = None, steps_per_epoch: int | None = None, eval_every: int = 0,
                    eval_n: int = 50, eval_seed: int = EVAL_SEED_BASE, eval_workers: int = 1, scheme: str = "uniform",
                    scheme_options: dict[str, float] | None = None, init: str | Path | None = None,
-                   allow_incomplete: bool = False) -> TrainConfig:
+                   allow_incomplete: bool = False, device: str = "auto") -> TrainConfig:
     """The training config for retraining on ``data`` (demos first, then interaction datasets)."""
     settings = pretrain_defaults(task)
     policy, preset, overrides = settings.policy, settings.preset, {}
@@ -34,4 +34,4 @@ def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Pat
                        steps_per_epoch=steps_per_epoch or settings.steps_per_epoch, eval_every=eval_every,
                        eval_n=eval_n, eval_seed=eval_seed, eval_workers=eval_workers, scheme=scheme,
                        scheme_options=dict(scheme_options or {}), init=None if init is None else str(init),
-                       allow_incomplete=allow_incomplete)
+                       allow_incomplete=allow_incomplete, device=device)

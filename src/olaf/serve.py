@@ -87,6 +87,7 @@ class ServeConfig:
     overwrite: bool = False
     epochs: int = 20  # retraining from the page
     eval_n: int = 10
+    device: str = "auto"  # where the page's retraining runs
 
 
 class Session:
@@ -201,7 +202,7 @@ class Session:
                 # the same architecture as the taught policy, from scratch, on the episodes so far (the
                 # session's dataset is still being written, so it is marked incomplete)
                 train(retrain_config(self.config.task, [demos, str(folder / "relabeled.hdf5")], like=self.config.policy,
-                                     epochs=self.config.epochs, allow_incomplete=True),
+                                     epochs=self.config.epochs, allow_incomplete=True, device=self.config.device),
                       folder / "policy", overwrite=True, progress=False)
                 self.pipeline = "running: evaluating before and after"
                 n = self.config.eval_n

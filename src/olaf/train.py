@@ -27,6 +27,7 @@ from olaf.files import atomic_write
 from olaf.policies import POLICY_CONFIGS
 from olaf.policies.base import BCPolicy, Normalization
 from olaf.policies.checkpoint import build_policy, load_policy, read_checkpoint, save_checkpoint
+from olaf.policies.device import autocast, check_precision, resolve_device
 from olaf.policies.weighting import check_scheme, class_mix, scheme_weights
 from olaf.seeds import EVAL_SEED_BASE
 
@@ -57,6 +58,8 @@ class TrainConfig:
     eval_horizon: int | None = None
     threads: int = 1
     allow_incomplete: bool = False  # train on datasets whose run stopped early (they say so)
+    device: str = "auto"  # auto, cpu, cuda, cuda:N, mps (olaf.policies.device)
+    precision: str = "fp32"  # or bf16: autocast for the forward pass
 
     def __post_init__(self) -> None:
         POLICY_CONFIGS.check(self.policy)
@@ -72,6 +75,7 @@ class TrainConfig:
         if self.weighting not in WEIGHTINGS:
             raise ValueError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
         check_scheme(self.scheme)
+        check_precision(self.precision)
         self.policy_config()  # fail early on a bad preset or override
 
     def policy_config(self) -> Any:
@@ -96,12 +100,16 @@ def sample_indices(weights: np.ndarray, count: int, weighting: str, generator: t
     return torch.multinomial(probs, count, replacement=True, generator=generator).numpy()
 
 
-def _to_torch(obs: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
-    return {k: torch.as_tensor(v) for k, v in obs.items()}
+def _to_device(array: np.ndarray, device: torch.device) -> torch.Tensor:
+    """A batch array on ``device`` (through pinned memory, asynchronously, for a CUDA GPU)."""
+    tensor = torch.as_tensor(array)
+    if device.type == "cuda":
+        return tensor.pin_memory().to(device, non_blocking=True)
+    return tensor.to(device)
 
 
 def train_epoch(policy: BCPolicy, optimizer: torch.optim.Optimizer, data: SequenceDataset,
-                config: TrainConfig, epoch: int, progress: bool = True) -> float:
+                config: TrainConfig, epoch: int, progress: bool = True, device: torch.device | None = None) -> float:
     generator = _epoch_generator(config.seed, epoch)
     torch.manual_seed(config.seed * 1_000_003 + epoch)  # dropout
     batch_size = policy.config.batch_size
@@ -113,9 +121,12 @@ def train_epoch(policy: BCPolicy, optimizer: torch.optim.Optimizer, data: Sequen
     for step in bar:
         batch = indices[step * batch_size:(step + 1) * batch_size]
         obs, actions, weights = data.batch(batch)
-        nll = policy.nll(_to_torch(obs), torch.as_tensor(actions), generator)
+        device = device or torch.device("cpu")
+        with autocast(device, config.precision):
+            nll = policy.nll({k: _to_device(v, device) for k, v in obs.items()}, _to_device(actions, device),
+                             generator).float()
         if config.weighting == "loss":
-            w = torch.as_tensor(weights, dtype=nll.dtype)
+            w = _to_device(weights, device).to(nll.dtype)
             loss = (nll * w).sum() / w.sum()
         else:
             loss = nll.mean()
@@ -144,8 +155,8 @@ def _summary(evals: list[dict[str, Any]]) -> dict[str, Any]:
 def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite: bool = False,
           progress: bool = True, rollouts: Rollouts | None = None) -> dict[str, Any]:
     """Train (or resume) a run in ``out``; returns the metrics written to ``metrics.json``.
-    Evaluations run in ``eval_workers`` local processes, or as ``rollouts`` says."""
-    from olaf.evaluate import Rollouts, evaluate
+    Evaluations run in ``eval_workers`` local processes, or as ``rollouts`` says; the simulator
+    is imported only then (a run without evaluation trains where robosuite is not installed)."""
 
     out = Path(out)
     last = out / "last.pt"
@@ -153,9 +164,11 @@ def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite:
         raise OlafError(f"{out} already holds a run; pass --resume to continue it or --overwrite to replace it")
     if resume and last.exists():
         saved = TrainConfig.from_dict(json.loads((out / "config.json").read_text()))
-        neutral = ("eval_workers", "threads")  # how fast, not what: a resume may change them
+        # how fast or where, not what: a resume may change them (a GPU run may resume on a CPU)
+        neutral = ("eval_workers", "threads", "device")
         if {**asdict(saved), **{k: 0 for k in neutral}} != {**asdict(config), **{k: 0 for k in neutral}}:
             raise OlafError(f"{out}/config.json differs from this run's config; resume with the same arguments")
+    device = resolve_device(config.device)  # one clear line if the device is not usable
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(config.threads)
     init = None
@@ -178,6 +191,7 @@ def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite:
         policy = init
     else:
         policy = build_policy(config.policy, asdict(policy_config), data.obs_shapes, Normalization.fit(data.obs))
+    policy.to(device)
     optimizer = torch.optim.Adam(policy.parameters(), lr=policy_config.lr, weight_decay=policy_config.weight_decay)
     metrics: dict[str, Any] = {"epochs": [], "evals": []}
     start_epoch = 1
@@ -192,16 +206,19 @@ def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite:
     assert data.task is not None and data.env_args is not None
     n_params = sum(p.numel() for p in policy.parameters())
     if progress:
-        print(f"train {config.policy} ({config.preset}, {n_params / 1e6:.2f}M parameters) on {len(data)} samples "
-              f"from {len(config.data)} dataset(s), task {data.task}, epochs {start_epoch}-{config.epochs}")
+        print(f"train {config.policy} ({config.preset}, {n_params / 1e6:.2f}M parameters, {device}, "
+              f"{config.precision}) on {len(data)} samples from {len(config.data)} dataset(s), task {data.task}, "
+              f"epochs {start_epoch}-{config.epochs}")
     for epoch in range(start_epoch, config.epochs + 1):
         t0 = time.time()
-        loss = train_epoch(policy, optimizer, data, config, epoch, progress)
+        loss = train_epoch(policy, optimizer, data, config, epoch, progress, device)
         metrics["epochs"].append({"epoch": epoch, "loss": loss, "seconds": time.time() - t0})
         state = {"optimizer": optimizer.state_dict(), "epoch": epoch, "metrics": metrics}
         save_checkpoint(last, policy, data.task, data.env_args, train_state=state)
         line = f"epoch {epoch}/{config.epochs}: loss {loss:.4f} ({time.time() - t0:.1f} s)"
         if config.eval_every and (epoch % config.eval_every == 0 or epoch == config.epochs):
+            from olaf.evaluate import Rollouts, evaluate
+
             ckpt = out / f"epoch_{epoch}.pt"
             save_checkpoint(ckpt, policy, data.task, data.env_args)
             result = evaluate(ckpt, data.task, n=config.eval_n, seed=config.eval_seed, horizon=config.eval_horizon,

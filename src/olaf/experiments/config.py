@@ -75,6 +75,7 @@ class RetrainSpec:
     # and scored on test_n test rollouts that every method shares
     select: str = "best"
     test_n: int = 0
+    device: str = "auto"  # where cells train (olaf.policies.device); rollouts stay on CPU workers
 
     def __post_init__(self) -> None:
         if self.init not in INITS:

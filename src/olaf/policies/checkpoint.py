@@ -53,7 +53,7 @@ def save_checkpoint(path: str | Path, policy: BCPolicy, task: str, env_args: dic
         "normalization": {k: [list(m), list(s)] for k, (m, s) in policy.norm.stats.items()},
         "task": task,
         "env_args": env_args,
-        "state_dict": policy.state_dict(),
+        "state_dict": {k: v.detach().cpu() for k, v in policy.state_dict().items()},  # loads on any device
         "train_state": train_state,
         "extra": extra or {},
     }
