@@ -13,7 +13,7 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 
 # Lowest first. A module may import its own layer and those below it, never one above.
 LAYERS: list[tuple[str, ...]] = [
-    ("olaf.errors", "olaf.files", "olaf.config", "olaf.signals", "olaf.registry", "olaf.seeds"),
+    ("olaf.errors", "olaf.files", "olaf.config", "olaf.signals", "olaf.registry", "olaf.seeds", "olaf.stats"),
     ("olaf.data",),
     ("olaf.envs",),
     ("olaf.policies", "olaf.users", "olaf.critic"),

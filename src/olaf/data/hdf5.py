@@ -80,13 +80,17 @@ def _write_episode(group: h5py.Group, episode: Episode, compress: bool) -> None:
     group.attrs[DIGEST_ATTR] = episode_digest(group)
 
 
+UNCHECKED_DATASET = "weights"  # olaf.data.sequence.WEIGHTS_KEY: per-step sample weights a user may add
+
+
 def episode_digest(group: h5py.Group) -> str:
     """sha256 of everything an episode holds as stored (every dataset's path, dtype, shape and
-    values, and its attributes), so ``validate`` can tell a corrupted or altered episode."""
+    values, and its attributes), so ``validate`` can tell a corrupted or altered episode. The
+    per-step ``weights`` array is left out: it is the one field users set after writing."""
     digest = hashlib.sha256()
 
     def visit(name: str, item: Any) -> None:
-        if isinstance(item, h5py.Dataset):
+        if isinstance(item, h5py.Dataset) and name != UNCHECKED_DATASET:
             value = item[()]
             digest.update(f"{name}|{item.dtype.str}|{item.shape}|".encode())
             if item.dtype.kind == "O":
@@ -251,7 +255,7 @@ def read_episode(group: h5py.Group) -> Episode:
         dones=group["dones"][()],
         states=group["states"][()],
         action_modes=group["action_modes"][()],
-        attrs={k: decode_attr(v) for k, v in group.attrs.items() if k != "num_samples"},
+        attrs={k: decode_attr(v) for k, v in group.attrs.items() if k not in ("num_samples", DIGEST_ATTR)},
         extras={k: group[k][()] for k in group if k not in known and isinstance(group[k], h5py.Dataset)},
         tables={k: {c: _read_column(group[k][c]) for c in group[k]}
                 for k in group if k not in known and isinstance(group[k], h5py.Group)},
