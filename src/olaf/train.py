@@ -111,6 +111,7 @@ def _to_device(array: np.ndarray, device: torch.device) -> torch.Tensor:
 def train_epoch(policy: BCPolicy, optimizer: torch.optim.Optimizer, data: SequenceDataset,
                 config: TrainConfig, epoch: int, progress: bool = True, device: torch.device | None = None) -> float:
     generator = _epoch_generator(config.seed, epoch)
+    device = device or torch.device("cpu")
     torch.manual_seed(config.seed * 1_000_003 + epoch)  # dropout
     batch_size = policy.config.batch_size
     indices = sample_indices(data.weights, config.steps_per_epoch * batch_size, config.weighting, generator)
@@ -121,7 +122,6 @@ def train_epoch(policy: BCPolicy, optimizer: torch.optim.Optimizer, data: Sequen
     for step in bar:
         batch = indices[step * batch_size:(step + 1) * batch_size]
         obs, actions, weights = data.batch(batch)
-        device = device or torch.device("cpu")
         with autocast(device, config.precision):
             nll = policy.nll({k: _to_device(v, device) for k, v in obs.items()}, _to_device(actions, device),
                              generator).float()

@@ -141,8 +141,9 @@ def cell_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
               "final_loss": float(np.round(metrics["epochs"][-1]["loss"], 4)),
               "rollouts": ctx.rollouts.describe(), "data": metrics["data"]}
     if config.retrain.select == "validation":
-        run = folder if config.rounds == 1 else layout.round_dir(stage.task, stage.seed, method.slug, config.rounds)
-        result.update(_test(ctx, stage, metrics, run if config.rounds == 1 else run / "train"))
+        last_round = layout.round_dir(stage.task, stage.seed, method.slug, config.rounds)
+        run = folder if config.rounds == 1 else last_round / "train"
+        result.update(_test(ctx, stage, metrics, run))
     return result
 
 
