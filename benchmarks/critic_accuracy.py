@@ -8,13 +8,14 @@ collect ``n`` verbal-only interaction episodes with long and with short feedback
 differ from interaction_stats' data), and score each critic's choice at every stop against the
 oracle's (the simulated user's privileged intent resolved in the same scene): the same unit move
 and the same gripper value. Also scores the critics with the correction removed (no feedback),
-and the embedded reader on the hand-written held-out corrections in tests/critic. Prints markdown
+and the readers on the hand-written held-out corrections in tests/critic (v2 and v1). Prints markdown
 tables; answers are not cached, so seconds are real.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import time
 from pathlib import Path
@@ -23,7 +24,7 @@ from olaf.critic.accuracy import evaluate_critic, load_queries, markdown
 from olaf.interact import InteractConfig, interact
 from olaf.pretrain import pretrain
 
-HELDOUT = Path(__file__).resolve().parents[1] / "tests" / "critic" / "heldout_corrections.json"
+HELDOUT = Path(__file__).resolve().parents[1] / "tests" / "critic"
 
 
 def heldout(readers: list[str]) -> None:
@@ -32,12 +33,13 @@ def heldout(readers: list[str]) -> None:
     from olaf.critic.grounded import KeywordReader
     from olaf.critic.scene import Scene
 
-    rows = json.loads(HELDOUT.read_text())
+    sets = {name: json.loads((HELDOUT / f"{name}.json").read_text()) for name in ("heldout_v2", "heldout_v1")}
     scene = Scene(robot_pos=np.zeros(3), robot_yaw=0.0)
-    print(f"\n### Hand-written held-out corrections ({len(rows)})\n")
-    print("| reader | gripper | motion | both | s / correction |")
-    print("|---|---|---|---|---|")
-    for name in readers:
+    print("\n### Hand-written held-out corrections (v2: written apart from corpus and phrase book; v1: the "
+          "first set, not apart)\n")
+    print("| set | reader | gripper | motion | both | s / correction |")
+    print("|---|---|---|---|---|---|")
+    for (set_name, rows), name in itertools.product(sets.items(), readers):
         if name == "embedded":
             from olaf.critic.embedded import EmbeddedReader, LanguageModel
 
@@ -53,7 +55,7 @@ def heldout(readers: list[str]) -> None:
         g = np.mean([i.gripper == grip for i, grip, _ in results])
         m = np.mean([i.motion == motion for i, _, motion in results])
         b = np.mean([i.gripper == grip and i.motion == motion for i, grip, motion in results])
-        print(f"| {name} | {g:.0%} | {m:.0%} | {b:.0%} | {seconds:.3f} |")
+        print(f"| {set_name} ({len(rows)}) | {name} | {g:.0%} | {m:.0%} | {b:.0%} | {seconds:.3f} |")
 
 
 def main() -> None:
@@ -63,18 +65,26 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=160)
     parser.add_argument("--root", default="runs/pretrained")
     parser.add_argument("--out", default="runs/critic_bench")
+    parser.add_argument("--heldout-only", action="store_true", help="only the hand-written held-out sets")
+    parser.add_argument("--vague-rate", type=float, default=0.0, help="simulated user: share of vague corrections")
+    parser.add_argument("--wrong-rate", type=float, default=0.0,
+                        help="simulated user: share of corrections that name the opposite direction")
     args = parser.parse_args()
     summary = []
+    if args.heldout_only:
+        return heldout(args.critics)
     for task in args.tasks:
         folder = Path(args.root) / task / "seed0"
         if not (folder / "policy" / "last.pt").exists():
             pretrain(task, folder, seed=0, eval_n=30, workers=2, overwrite=True, progress=False)
         paths = []
         for kind in ("long", "short"):
-            path = Path(args.out) / task / f"interactions_{kind}.hdf5"
+            user = "" if not (args.vague_rate or args.wrong_rate) else f"_v{args.vague_rate:g}_w{args.wrong_rate:g}"
+            path = Path(args.out) / task / f"interactions_{kind}{user}.hdf5"
             if not path.exists():
                 path.parent.mkdir(parents=True, exist_ok=True)
-                interact(InteractConfig(task=task, policy=str(folder / "policy"), feedback=kind, n=args.n, seed=1),
+                interact(InteractConfig(task=task, policy=str(folder / "policy"), feedback=kind, n=args.n, seed=1,
+                                        vague_rate=args.vague_rate, wrong_rate=args.wrong_rate),
                          path, overwrite=True, progress=False)
             paths.append(path)
         queries = load_queries(paths)
@@ -88,7 +98,8 @@ def main() -> None:
                 print(f"\n{report.critic}: model load {report.load_seconds:.1f} s (once per process)")
         summary.append((task, reports))
     heldout(args.critics)
-    out = Path(args.out) / "report.json"
+    user = "" if not (args.vague_rate or args.wrong_rate) else f"_v{args.vague_rate:g}_w{args.wrong_rate:g}"
+    out = Path(args.out) / f"report{user}.json"
     out.write_text(json.dumps({t: [r.to_dict() for r in rs] for t, rs in summary}, indent=1))
     print(f"\nfull report: {out}")
 

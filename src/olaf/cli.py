@@ -78,6 +78,61 @@ def _cmd_fold(args: argparse.Namespace) -> int:
     return 0
 
 
+def _task_text(path: str) -> str:
+    """The task sentence a LeRobot dataset's episodes are labeled with: the olaf task's description."""
+    import json
+
+    from olaf.data.hdf5 import env_args_of, open_dataset
+    from olaf.envs import TASKS
+
+    with open_dataset(path) as f:
+        task = ((env_args_of(f).get("olaf") or {}).get("task")) or ""
+    if task not in TASKS.names():
+        return json.dumps(task) if task else "an olaf task"
+    return " ".join(TASKS.load(task).description.split())
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from olaf.data.lerobot import export_lerobot
+
+    bar = _bar("export", "episodes")
+    report = export_lerobot(args.dataset, args.out, _task_text(args.dataset), fps=args.fps, videos=args.videos,
+                            overwrite=args.overwrite, progress=bar)
+    bar.close()
+    cams = f", cameras {', '.join(report.cameras)} as {'AV1 video' if report.videos else 'PNG images'}" if (
+        report.cameras) else ""
+    print(f"{report.out}: LeRobotDataset v3.0, {report.episodes} episodes, {report.frames} frames{cams} "
+          f"({report.seconds:.1f} s)")
+    return 0
+
+
+def _cmd_import_lerobot(args: argparse.Namespace) -> int:
+    from olaf.data.lerobot import import_lerobot
+
+    bar = _bar("import", "episodes")
+    report = import_lerobot(args.folder, args.out, overwrite=args.overwrite, progress=bar)
+    bar.close()
+    skipped = f"; not imported (cameras): {', '.join(report.skipped)}" if report.skipped else ""
+    print(f"{report.out}: {report.episodes} episodes, {report.frames} samples ({report.seconds:.1f} s){skipped}")
+    return 0
+
+
+def _bar(what: str, unit: str):
+    """A progress bar fed (done, total) calls, shown from the first one (an early error prints alone)."""
+    from tqdm import tqdm
+
+    bars = []
+
+    def update(done: int, total: int) -> None:
+        if not bars:
+            bars.append(tqdm(desc=what, unit=f" {unit}", total=total, file=sys.stderr, leave=False))
+        bars[0].n = done
+        bars[0].refresh()
+
+    update.close = lambda: bars and bars[0].close()  # type: ignore[attr-defined]
+    return update
+
+
 def _critic_options(pairs: list[str]) -> dict:
     options = _parse_overrides(pairs)
     for key in options:
@@ -442,6 +497,22 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("report", help="rewrite an experiment folder's tables and plots from what has finished")
     p.add_argument("results", help="experiment results folder")
     p.set_defaults(func=_cmd_report)
+
+    p = sub.add_parser("export", help="write an olaf dataset in another format (LeRobotDataset v3.0)")
+    p.add_argument("dataset", help="olaf dataset (demos, interactions or relabeled interactions)")
+    p.add_argument("out", help="output folder (written beside, then renamed: never half written)")
+    p.add_argument("--format", choices=["lerobot"], default="lerobot")
+    p.add_argument("--videos", action=argparse.BooleanOptionalAction, default=True,
+                   help="cameras as AV1 MP4 (default) or, with --no-videos, PNG images inside the Parquet files")
+    p.add_argument("--fps", type=_positive_int, default=20, help="frames per second (our tasks' control rate: 20)")
+    p.add_argument("--overwrite", action="store_true")
+    p.set_defaults(func=_cmd_export)
+
+    p = sub.add_parser("import-lerobot", help="read a LeRobotDataset v3.0 folder (low-dim state) as an olaf dataset")
+    p.add_argument("folder", help="LeRobotDataset folder (with meta/info.json)")
+    p.add_argument("out", type=_writable_file, help="output olaf dataset (.hdf5)")
+    p.add_argument("--overwrite", action="store_true")
+    p.set_defaults(func=_cmd_import_lerobot)
 
     p = sub.add_parser("tasks", help="list the tasks")
     p.set_defaults(func=_cmd_tasks)

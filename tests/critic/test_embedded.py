@@ -15,7 +15,7 @@ from olaf.critic.intent import Intent, mentioned
 from olaf.critic.proposals import Proposal
 from olaf.critic.scene import Scene, parse_state_text, scene_from_state
 
-HELDOUT = json.loads((Path(__file__).parent / "heldout_corrections.json").read_text())
+HELDOUT = json.loads((Path(__file__).parent / "heldout_v2.json").read_text())  # apart from corpus and phrase book
 
 
 @pytest.fixture(scope="module")

@@ -96,3 +96,37 @@ def test_no_guessed_defaults_a_turn_without_an_angle_or_a_state_without_robot_an
     assert not decision.ok and "no angle" in decision.error
     with pytest.raises(ValueError, match="no 'Robot Angles"):
         scene_from_state(parse_state_text("Robot Position: [2 -25 89]\nCan Position: [3 -15 84]"))
+
+
+def _state(robot, opening, can=(3, -15, 84)) -> str:
+    return (f"Robot Position: [{robot[0]} {robot[1]} {robot[2]}]\nRobot Angles: [0 0 10]\n"
+            f"Can Position: [{can[0]} {can[1]} {can[2]}]\n"
+            f"Target Position: [16 36 80]\nGripper Opening: [{opening}]")
+
+
+def test_text_only_scene_guesses_the_stage_from_the_numbers() -> None:
+    from olaf.critic.scene import text_only_scene
+
+    far = text_only_scene("can", _state((2, -25, 89), 78))
+    assert (far.stage, far.holding, far.stage_target) == ("approach", False, "can")
+    over = text_only_scene("can", _state((3, -15, 90), 78))
+    assert (over.stage, over.holding) == ("grasp", False)
+    low = text_only_scene("can", _state((3, -15, 85), 50))
+    assert (low.stage, low.holding, low.stage_target) == ("lift", True, "target")
+    high = text_only_scene("can", _state((3, -15, 95), 50, can=(3, -15, 93)))
+    assert (high.stage, high.holding) == ("carry", True)
+    assert not text_only_scene("can", _state((3, -15, 85), 2)).holding  # shut on nothing
+
+
+def test_no_feedback_reads_only_the_text_not_the_simulator_stage() -> None:
+    critic = GroundedCritic(KeywordReader(), Proposal())
+    # The query's scene claims the robot holds the can in the lifting stage (the simulator's word);
+    # the textualized state says the gripper is wide open and far from it: the text wins.
+    privileged = _scene(stage="lift", stage_target="target", holding=True, stage_purpose="lift the can")
+    query = Query(task="can", task_text="", state_text=STATE, scene=privileged, correction="",
+                  original=np.array([0, 0, 0, 0, 0, 0, -1.0]))
+    decision = critic.decide(query)
+    assert decision.audit["reader"]["scene"] == "text only"
+    assert decision.audit["reader"]["guessed_stage"] == "approach"
+    assert decision.audit["move"] == ["y", 1]  # toward the can (10 cm to its left), not up as "lift" says
+    assert resolve_motion(Intent(), privileged) == ("z", 1)

@@ -1,12 +1,16 @@
 """A training corpus for the embedded critic's intent reader: corrections and their intents.
 
-Its own verbs, direction words, hedges, clause orders, negations ("you're too far left" means go
-right) and distractor clauses that mention a direction the user does not ask for ("move left so
-you end up above the can" is *left*). It is NOT independent of the simulated user's phrase book
-(``olaf.users.phrases``): its noun list includes our tasks' objects (can, bin, lid, peg, ring,
-handle, pod, holder, needle, nut), its stage verbs overlap the phrasebook's, and some of its
-templates produce phrasebook sentences word for word (issue 19 measures and removes the
-overlap). Deterministic for a given seed.
+Written apart from the simulated user's phrase book (:mod:`olaf.users.phrases`): its own verbs
+("nudge", "slide", "pivot"; never the phrase book's "move", "go", "shift", "head"), its own
+urging, gripper and object clauses, purpose clauses built from verbs that are not our tasks'
+stage goals, and object nouns from outside our tasks (no can, bin, nut, peg, ring, needle, pod,
+lid...): the task's own names reach the critic only through the scene. Only the direction words
+("to your left", "clockwise") are shared, because they are what a correction means. The
+separation is a test (``tests/critic/test_corpus.py``): over a large sample, no corpus sentence
+equals a phrase-book sentence up to the noun, matches a phrase-book template, or has a clause
+that opens with a phrase-book opener. Negations ("you're too far left" means go right) and
+distractor clauses that mention a place or direction the user does not ask for ("slide left so
+you end up above the cup" is *left*) are part of the grammar. Deterministic for a given seed.
 """
 
 from __future__ import annotations
@@ -15,96 +19,109 @@ import random
 
 DIRECTION_WORDS = {
     "forward": ["forward", "forwards", "ahead", "away from your base", "further out", "farther from you",
-                "toward the far side", "out a bit"],
+                "toward the far side", "out a bit", "outward"],
     "backward": ["backward", "backwards", "back", "back toward your base", "closer to your base",
-                 "toward yourself", "in toward you", "toward the near side"],
+                 "toward yourself", "in toward you", "toward the near side", "inward"],
     "left": ["left", "to the left", "to your left", "leftward", "toward your left side", "over to the left",
-             "a bit left", "to the left side"],
+             "a bit left", "to the left side", "your left"],
     "right": ["right", "to the right", "to your right", "rightward", "toward your right side",
-              "over to the right", "a bit right", "to the right side"],
-    "up": ["up", "upward", "upwards", "higher", "up a bit", "a little higher", "toward the ceiling"],
-    "down": ["down", "downward", "downwards", "lower", "down a bit", "a little lower", "toward the table"],
+              "over to the right", "a bit right", "to the right side", "your right"],
+    "up": ["up", "upward", "upwards", "higher", "up a bit", "a little higher", "toward the ceiling", "skyward"],
+    "down": ["down", "downward", "downwards", "lower", "down a bit", "a little lower", "toward the table",
+             "toward the floor"],
 }
 TURN_WORDS = {
-    "rotate_cw": ["clockwise", "a bit clockwise", "clockwise a little"],
-    "rotate_ccw": ["counterclockwise", "anticlockwise", "counter-clockwise", "the other way, counterclockwise"],
+    "rotate_cw": ["clockwise", "a bit clockwise", "clockwise a little", "like a clock's hands"],
+    "rotate_ccw": ["counterclockwise", "anticlockwise", "counter-clockwise", "the other way, counterclockwise",
+                   "against the clock"],
 }
 # "you're too far left" asks for the opposite direction
 TOO_FAR = {
-    "forward": ["too far forward", "too far out", "too far from your base"],
-    "backward": ["too far back", "too close to your base"],
-    "left": ["too far left", "too far to the left", "too much to your left"],
-    "right": ["too far right", "too far to the right", "too much to your right"],
-    "up": ["too high", "way too high", "too far up"],
-    "down": ["too low", "too far down", "scraping the table"],
+    "forward": ["too far forward", "too far out", "too far from your base", "overreaching"],
+    "backward": ["too far back", "too close to your base", "too near yourself"],
+    "left": ["too far left", "too far to the left", "too much to your left", "off to the left"],
+    "right": ["too far right", "too far to the right", "too much to your right", "off to the right"],
+    "up": ["too high", "way too high", "too far up", "floating too high"],
+    "down": ["too low", "too far down", "scraping the table", "dragging along the floor"],
 }
 OPPOSITE = {"forward": "backward", "backward": "forward", "left": "right", "right": "left", "up": "down",
             "down": "up"}
-MOVE_VERBS = ["move", "go", "shift", "slide", "nudge", "bring the gripper", "take it", "head", "steer",
-              "drift", "come", "scoot", "reposition", "adjust", "step", "travel", "carry it", "pull",
-              "push", "guide the hand", "move the arm", "move your hand", "get"]
-TURN_VERBS = ["rotate", "turn", "twist", "spin", "rotate the wrist", "turn your hand", "roll the wrist around"]
-HEDGES = ["", "", " a little", " a bit", " slightly", " some more", " a few centimeters", " just a touch",
-          " more", " a lot"]
+MOVE_VERBS = ["nudge", "slide", "scoot", "drift", "steer", "ease", "inch", "bring the hand", "take the hand",
+              "swing", "sweep", "travel", "glide", "creep", "bring the claw", "reposition yourself", "lean",
+              "edge", "budge", "pull the arm", "push the arm", "veer", "carry the hand", "guide the claw",
+              "scooch", "float", "wander", "slip", "bear"]
+TURN_VERBS = ["pivot", "swivel", "roll the wrist", "crank the wrist", "twirl", "wind the wrist", "revolve",
+              "screw the hand around", "rotate the wrist", "turn the hand", "roll the claw"]
+HEDGES = ["", "", " a little", " a touch", " slightly", " some more", " a few centimeters", " just a hair",
+          " a smidge", " a lot", " quite a bit", " an inch"]
 OBJECTS = ["cup", "mug", "bottle", "box", "block", "cube", "ball", "apple", "banana", "bowl", "plate",
-           "spoon", "marker", "drawer", "shelf", "basket", "tray", "bin", "can", "jar", "lid", "peg", "ring",
-           "hook", "handle", "knob", "button", "sponge", "tape", "screwdriver", "hammer", "tube", "pod",
-           "holder", "needle", "nut", "bolt", "towel", "toy", "carrot", "kettle", "pan", "socket", "hole",
-           "target", "goal", "slot", "stand", "rack", "container"]
+           "spoon", "marker", "drawer", "shelf", "basket", "tray", "jar", "hook", "knob", "button",
+           "sponge", "tape", "screwdriver", "hammer", "tube", "bolt", "towel", "toy", "carrot", "kettle",
+           "pan", "socket", "slot", "stand", "rack", "container", "brick", "lemon", "glass", "crate",
+           "wrench", "pencil", "bucket", "switch", "pot", "stapler", "remote", "doll", "coaster"]
+# Verbs of a purpose clause: what the move is for, not a command for the gripper ("slide down so you
+# can pinch the cup" is *down*, gripper unchanged). None is one of our tasks' stage goals.
+PURPOSE_VERBS = ["hover over", "pinch", "hoist", "ferry", "seat", "slot", "hook", "nestle", "poke", "fetch",
+                 "snag", "scoop", "tuck", "wedge", "dunk", "drape", "mount", "dock", "straddle", "skewer",
+                 "cap", "seal", "tap", "pry", "collect", "clutch", "hang", "stack", "tip over", "sit on"]
 # Clauses after the instruction that name places or directions but are not what is asked for.
-PURPOSES = ["", "", "", " to reach the {obj}", " so you are above the {obj}", " to get over the {obj}",
-            " so the fingers line up with the {obj}", " before going down", " and then come down on the {obj}",
-            " to be over the {obj}", " so it lands on the {obj}", " until you are on top of the {obj}",
-            " so you can go down onto the {obj}", " toward the {obj}", " to line up with the {obj}",
-            " and then lift it", " before you lower it", " to get it into the {obj}", " then drop it in",
-            " so it clears the edge", ", the {obj} is there", " to get around the {obj}",
-            " before lifting up", " and not down", " to {verb} the {obj}", " to {verb} the {obj}",
-            " so you can {verb} the {obj}", " and {verb} the {obj}", "; you have to {verb} the {obj}",
-            ", you still need to {verb} the {obj}", " first, then {verb} the {obj}", " to get it off the table",
-            " to raise it off the table", " so it comes off the {obj}", " to set it on the table",
-            " away from the table", " to take it out of the {obj}", " to get it up from the {obj}"]
-# Verbs of the task that purpose clauses mention: they name what the move is for, not a command
-# for the gripper ("move down to grab the can" is *down*, gripper unchanged).
-PURPOSE_VERBS = ["grab", "grasp", "close", "open", "pick up", "lift", "push", "put down", "place", "insert",
-                 "press", "reach", "hang up", "slide", "drop off", "line up with", "get above", "get under",
-                 "get behind", "get in front of", "clear", "hold", "release", "catch", "thread", "stack",
-                 "fit", "touch", "flip", "shut"]
+PURPOSES = ["", "", "", " so you end up over the {obj}", " until you're over the {obj}",
+            " so the claw lines up with the {obj}", " before dipping down", " and then descend onto the {obj}",
+            " for the {obj}", " so it lands in the {obj}", " until you're on top of the {obj}",
+            " so it clears the rim", " before you set it down", " then let it fall in", " so it comes off the {obj}",
+            " away from the floor", " because the {obj} is there", ", the {obj} is over there",
+            " around the {obj}", " in order to {verb} the {obj}", " so you can {verb} the {obj}",
+            "; you still must {verb} the {obj}", ", since you have to {verb} the {obj}",
+            " first, then {verb} the {obj}", " for a chance to {verb} the {obj}", " if you want to {verb} the {obj}",
+            " and {verb} the {obj}", " until the {obj} is below you", " so the {obj} ends up under the claw",
+            " and not downward", " instead of sideways", " past the {obj}", " over the top of the {obj}",
+            " along the {obj}", " without bumping the {obj}", " clear of the {obj}"]
 # Urging clauses that go with a motion and say nothing about the gripper.
-URGING = ["keep going", "keep moving", "don't stop", "you stopped", "don't wait", "you're stuck", "continue",
-          "get moving", "you froze", "you're stalling", "don't hesitate", "you stopped too soon", "go on",
-          "you paused", "stop hovering", "no waiting", "keep at it", "you're not moving", "why did you stop"]
-PREFIXES = ["", "", "", "No, ", "Stop. ", "Hey, ", "Wait, ", "Oops, ", "Careful, ", "Okay, ", "Hmm, ",
-            "Nope, ", "Please ", "Robot, ", "Alright, ", "Ugh, "]
-GRIP_OPEN = ["open the gripper", "open up", "release it", "let go", "open your hand", "unclench",
-             "spread your fingers", "drop it", "open the fingers", "don't close yet", "do not grab yet",
-             "stop grabbing", "not yet, keep it open", "keep the gripper open", "don't grasp it yet",
-             "you closed too early, open", "no need to grip yet", "keep your hand open", "don't squeeze yet"]
-GRIP_CLOSE = ["close the gripper", "grab it", "grasp it", "hold on", "don't drop it", "keep it closed",
-              "don't let go", "squeeze", "don't release", "keep holding it", "grip it tight", "close your hand",
-              "pick it up", "clamp down", "keep your fingers shut", "do not open", "don't open up",
-              "hang on to it", "take hold of it", "stop opening"]
-TOWARD = ["go to the {obj}", "reach for the {obj}", "you need to get to the {obj}", "closer to the {obj}",
-          "you're missing the {obj}", "head to the {obj}", "find the {obj}", "the {obj} is over there",
-          "aim at the {obj}", "get the {obj}", "target the {obj}", "go after the {obj}",
-          "that's not where the {obj} is", "bring it to the {obj}", "over to the {obj}", "go near the {obj}",
-          "it belongs at the {obj}", "toward the {obj}", "move to the {obj}", "put it by the {obj}",
-          "move closer to the {obj}", "get closer to the {obj}", "go near the {obj}", "approach the {obj}",
-          "come to the {obj}", "nearer to the {obj}", "close in on the {obj}", "you are far from the {obj}"]
-ROTATE = ["rotate to match the {obj}", "fix the angle", "turn to align with the {obj}", "your angle is wrong",
-          "match the orientation of the {obj}", "twist to fit the {obj}", "square up with the {obj}",
-          "get the rotation right", "you're crooked", "align your fingers with the {obj}"]
-DROPPED = ["you dropped the {obj}", "the {obj} fell", "you lost the {obj}", "the {obj} slipped",
-           "pick the {obj} up again", "grab the {obj} again", "get the {obj} back", "the {obj} is on the table now",
-           "go back for the {obj}", "retrieve the {obj}", "pick it up again", "you let the {obj} fall"]
-VAGUE = ["that's wrong", "try again", "not like that", "no", "careful", "you're doing it wrong", "hmm, no",
-         "that's not good", "not quite", "do it better", "what are you doing", "come on"]
+URGING = ["don't freeze", "you've frozen", "no dawdling", "quit idling", "why the pause", "you're idle",
+          "stay in motion", "don't linger", "you halted", "you're hanging there", "no pausing", "resume",
+          "you're waiting around", "don't sit there", "you gave up early", "why are you idle", "no stalling now",
+          "you quit halfway", "it's not over yet", "that was a premature halt"]
+PREFIXES = ["", "", "", "Nope, ", "Hey, ", "Whoa, ", "Hang on, ", "Hmm, ", "Please ", "Robot, ", "Alright, ",
+            "Ugh, ", "Listen, ", "Okay so ", "Er, ", "Right, so ", "Look, "]
+GRIP_OPEN = ["release the claw", "unclench", "let the fingers spread", "spread your fingers", "relax your grip",
+             "let it loose", "ungrip", "part the fingers", "widen the claw", "the claw should be open",
+             "leave the claw wide", "free it", "let the thing drop", "you clamped too soon, widen",
+             "premature grip, loosen up", "stay open for now", "keep the fingers apart", "no clamping yet",
+             "loosen the claw", "let it slide out", "the fingers must be apart", "un-pinch"]
+GRIP_CLOSE = ["clamp down", "squeeze", "pinch it", "shut the claw", "seize it", "clench", "grip firmly",
+              "tighten your grip", "the claw should stay shut", "no letting go", "maintain the grip",
+              "retain it", "keep a firm grip", "stay clamped", "close the fingers on it", "keep the jaws shut",
+              "hug it tight", "take hold", "the fingers must stay together", "clasp it", "lock the claw",
+              "never loosen"]
+TOWARD = ["make your way over to the {obj}", "the {obj} is where you want to be", "seek out the {obj}",
+          "you are nowhere close to the {obj}", "your target is the {obj}", "wrong spot, find the {obj}",
+          "bring yourself near the {obj}", "home in on the {obj}", "navigate over to the {obj}",
+          "it's the {obj} you want", "you overshot the {obj}", "you passed the {obj}", "you're off from the {obj}",
+          "the {obj} is that way", "travel over to the {obj}", "you need to be by the {obj}",
+          "you should be next to the {obj}", "close the gap to the {obj}", "over by the {obj}, please",
+          "stay on course for the {obj}", "the {obj} is your destination", "drift over to the {obj}",
+          "you wandered off from the {obj}", "nearer the {obj}", "you belong at the {obj}",
+          "reach out for the {obj}", "make for the {obj}", "you're far off the {obj}"]
+ROTATE = ["your wrist is off relative to the {obj}", "the orientation is wrong for the {obj}",
+          "square yourself with the {obj}", "you're skewed", "the claw is crooked", "wrong angle",
+          "pivot until it suits the {obj}", "swivel to suit the {obj}", "orient the claw like the {obj}",
+          "the heading is off", "you're tilted wrong for the {obj}", "fix the twist", "mirror the {obj}'s heading",
+          "the claw and the {obj} disagree in angle", "your wrist needs to suit the {obj}"]
+DROPPED = ["the {obj} is lying on the table", "the {obj} tumbled out", "you fumbled the {obj}",
+           "the {obj} got away from you", "you no longer have the {obj}", "the {obj} is down there now",
+           "recover the {obj}", "fetch the {obj} once more", "scoop up the {obj} again",
+           "the {obj} escaped your claw", "where did the {obj} end up? it fell", "collect the {obj} a second time",
+           "your claw is empty, the {obj} is on the floor", "the {obj} popped out"]
+VAGUE = ["wrong", "nope", "bad", "that is no good", "not what I wanted", "do better", "what was that", "huh",
+         "that's a mess", "you messed up", "not great", "redo it", "whoa whoa", "that was bad", "ugh, no",
+         "terrible", "that is not it"]
 # Negated gripper commands mean the opposite ("don't close" asks to keep it open).
-NEGATIONS = ["don't", "do not", "never", "stop trying to", "no need to", "wait, don't", "not yet, don't",
-             "you shouldn't", "please don't", "don't you dare", "hold off, don't"]
-OPEN_VERBS = ["open", "open up", "release", "let go of", "drop", "loosen", "unclench", "let it go", "relax the grip"]
-CLOSE_VERBS = ["close", "close up", "grab", "grasp", "grip", "squeeze", "clamp", "take", "pinch", "shut"]
-NEGATED_OBJECTS = ["", " it", " the {obj}", " yet", " now", " here", " the air", " the gripper", " the fingers",
-                   " that", " it yet", " anything yet", " too soon"]
+NEGATIONS = ["don't", "do not", "never", "stop trying to", "no need to", "you shouldn't", "please don't",
+             "don't you dare", "refrain from trying to", "quit trying to", "there's no reason to"]
+OPEN_VERBS = ["loosen", "unclench", "relax", "widen", "spread", "free", "slacken", "unlock", "part"]
+CLOSE_VERBS = ["clamp", "squeeze", "pinch", "clench", "grip", "seize", "shut", "close", "clasp"]
+NEGATED_OBJECTS = ["", " it", " the {obj}", " now", " here", " the claw", " the fingers", " that",
+                   " anything", " so soon", " at this point", " the jaws", " on the {obj}"]
 JOINS = [", ", "; ", " and ", ", then ", ". ", " - ", ", and "]
 
 
@@ -166,3 +183,41 @@ def sample(rng: random.Random) -> tuple[str, dict]:
 def generate(n: int, seed: int = 0) -> list[tuple[str, dict]]:
     rng = random.Random(seed)
     return [sample(rng) for _ in range(n)]
+
+
+def recognizer():
+    """A compiled pattern that matches (lower-cased) every sentence :func:`sample` can produce, with
+    any one- or two-word noun where it puts an object: what "producible by the corpus grammar" means
+    in the held-out set's test. Kept beside the grammar it mirrors; a test checks that it accepts
+    every generated sentence."""
+    import re
+
+    def alt(options, fill: bool = False) -> str:
+        parts = []
+        for option in sorted(set(options), key=len, reverse=True):
+            text = re.escape(option.lower())
+            if fill:
+                text = text.replace(re.escape("{obj}"), NOUN).replace(re.escape("{verb}"), verb)
+            parts.append(text)
+        return "(?:" + "|".join(parts) + ")"
+
+    NOUN = r"[\w'-]+(?: [\w'-]+)?"
+    verb = alt(PURPOSE_VERBS)
+    hedge = alt(HEDGES)
+    purpose = alt(PURPOSES, fill=True)
+    directions = alt([w for words in DIRECTION_WORDS.values() for w in words])
+    turn = f"{alt(TURN_VERBS)} {alt([w for words in TURN_WORDS.values() for w in words])}"
+    too_far = f"you're {alt([w for words in TOO_FAR.values() for w in words])}"
+    moves = alt(MOVE_VERBS)
+    motion = f"(?:{turn}|{too_far}|{moves}{hedge} {directions}{purpose}|{moves} {directions}{hedge}{purpose})"
+    grip = (f"(?:{alt(GRIP_OPEN)}|{alt(GRIP_CLOSE)}|{alt(NEGATIONS)} {alt(OPEN_VERBS + CLOSE_VERBS)}"
+            f"{alt(NEGATED_OBJECTS, fill=True)})")
+    clause = (f"(?:{motion}|{alt(URGING)}|{alt(TOWARD, fill=True)}|{alt(ROTATE, fill=True)}|"
+              f"{alt(DROPPED, fill=True)}|{alt(VAGUE)}|{grip})")
+    sentence = f"{alt(PREFIXES)}{clause}(?:{alt(JOINS)}{clause}){{0,2}}[.!]?"
+    return re.compile(sentence)
+
+
+def producible(text: str, pattern=None) -> bool:
+    """Whether the corpus grammar can produce ``text`` (any noun in its object slots)."""
+    return bool((pattern or recognizer()).fullmatch(text.strip().lower()))

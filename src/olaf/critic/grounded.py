@@ -19,7 +19,7 @@ from olaf.critic.base import Decision, Query
 from olaf.critic.cache import Cache, Ledger, cache_key
 from olaf.critic.intent import Intent, intent_from_simulated, mentioned, move_index, resolve_motion
 from olaf.critic.proposals import Proposal, gripper_value
-from olaf.critic.scene import Scene
+from olaf.critic.scene import Scene, text_only_scene
 from olaf.errors import OlafError
 
 
@@ -133,7 +133,11 @@ class GroundedCritic:
     def decide(self, query: Query) -> Decision:
         self.ledger.queries += 1
         intent, detail = self._intent(query)
-        move = resolve_motion(intent, query.scene)
+        scene = query.scene
+        if detail.get("source") == "no feedback":  # no words: only what the textualized state says
+            scene = text_only_scene(query.task, query.state_text)
+            detail = {**detail, "scene": "text only", "guessed_stage": scene.stage, "guessed_holding": scene.holding}
+        move = resolve_motion(intent, scene)
         audit = {"critic": self.name, "correction": query.correction, "intent": intent.to_dict(),
                  "reader": detail, "move": list(move) if move else None}
         if move is None:

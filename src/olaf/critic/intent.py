@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from olaf.critic.scene import Scene
+from olaf.critic.scene import HOVER_CM, Scene
 
 # The robot's frame: x forward (away from its base), y to its left, z up; yaw counterclockwise
 # seen from above.
@@ -71,7 +71,6 @@ def wrap_degrees(angle: float, period: float = 360.0) -> float:
 
 
 SIDEWAYS_CM = 1.5  # farther than this to the side of an object: move sideways first
-HOVER_CM = 8.0  # "get above" an object: this far above it
 
 
 def toward(scene: Scene, name: str | None) -> tuple[str, int] | None:

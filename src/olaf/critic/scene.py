@@ -86,3 +86,43 @@ def scene_of(env: TaskEnv) -> Scene:
     target, purpose = env.stage_goals.get(stage, (None, ""))
     return scene_from_state({k: [float(v) for v in vals] for k, vals in env.textual_state().items()},
                             env.landmark_aliases, stage, target, env.holding(), purpose)
+
+
+# What the text-only scene reads as "holding": the gripper's opening (x1000, as the textualized
+# state prints it) between fully shut on nothing and half open, with the gripper at the object.
+HOLD_OPENING = (10, 55)
+HOLD_CM = 6.0
+HOVER_CM = 8.0  # "get above" an object: this far above it
+
+
+def text_only_scene(task: str, state_text: str) -> Scene:
+    """The scene from the textualized state alone, as a critic with no correction and no simulator
+    would see it: positions and angles, the gripper's opening, and the task's description (its
+    stages and what each is for, as the prompt's task paragraph gives them). The stage and whether
+    the robot holds the object are *guessed* from those numbers, not read from the simulator: not
+    holding -> the first stage (get to the object), or the grasping stage once over it within a hover
+    height; holding and below the goal's hover height -> the
+    lifting stage; holding otherwise -> the stage that carries it to the goal."""
+    from olaf.envs import TASKS
+
+    cls = TASKS.load(task)
+    state = parse_state_text(state_text)
+    scene = scene_from_state(state, cls.landmark_aliases)
+    grasp_name, _ = cls.stage_goals[cls.stages[0]]
+    goal_name, _ = cls.stage_goals[cls.stages[3]]
+    grasp, goal = scene.landmark(grasp_name), scene.landmark(goal_name)
+    opening = state.get("Gripper Opening", [None])[0]
+    near = grasp is not None and float(np.linalg.norm(scene.landmarks[grasp] - scene.robot_pos)) < HOLD_CM
+    scene.holding = bool(near and opening is not None and HOLD_OPENING[0] < opening < HOLD_OPENING[1])
+    stage = cls.stages[0]
+    if grasp is not None and not scene.holding:
+        offset = scene.landmarks[grasp] - scene.robot_pos
+        if float(np.linalg.norm(offset[:2])) < 3.0 and -offset[2] < HOVER_CM + 2.0:
+            stage = cls.stages[1]  # over the object and at most a hover above it: going down to grasp
+    if scene.holding:
+        low = goal is not None and scene.robot_pos[2] < scene.landmarks[goal][2] + HOVER_CM
+        stage = cls.stages[2] if low else cls.stages[3]
+    target, purpose = cls.stage_goals[stage]
+    scene.stage, scene.stage_purpose = stage, purpose
+    scene.stage_target = scene.landmark(target)
+    return scene

@@ -1,0 +1,95 @@
+#!/usr/bin/env bash
+# Checks olaf's LeRobotDataset v3.0 export against the real lerobot (0.4.4), in its own venv
+# (lerobot pins torch < 2.11; olaf pins torch 2.13.0, so they cannot share one).
+#
+#     bash benchmarks/lerobot_check.sh [INTERACTIONS.hdf5]
+#
+# Makes (or reuses) $LEROBOT_VENV (default .lerobot-venv: lerobot 0.4.4 with torch 2.9.1, ~8 GB,
+# ~10 minutes to install here), exports two olaf datasets -- an interaction dataset with its labels
+# and corrections (the one given, else a tiny one made here), and 3 Can demos with cameras as AV1
+# video -- and loads each with lerobot.datasets.lerobot_dataset.LeRobotDataset(repo_id, root=...):
+# iterates every frame, checks the labels and indices, decodes camera frames and compares them with
+# the olaf dataset's images.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+OLAF=.venv/bin
+VENV=${LEROBOT_VENV:-.lerobot-venv}
+WORK=${LEROBOT_CHECK_DIR:-runs/lerobot_check}
+mkdir -p "$WORK"
+
+if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -c "import lerobot" 2>/dev/null; then
+  python3 -m venv "$VENV"
+  "$VENV/bin/pip" install --quiet "lerobot==0.4.4" "torch==2.9.1" "torchvision==0.24.1"
+fi
+"$VENV/bin/python" -c "import lerobot, torch; print('lerobot', lerobot.__version__, 'torch', torch.__version__)" \
+  2>/dev/null || "$VENV/bin/pip" show lerobot | head -2
+
+INTERACTIONS=${1:-}
+if [ -z "$INTERACTIONS" ]; then
+  INTERACTIONS=$WORK/interactions.hdf5
+  if [ ! -f "$INTERACTIONS" ]; then
+    $OLAF/olaf collect-demos --task can --n 4 --out "$WORK/demos.hdf5" --overwrite
+    $OLAF/olaf train "$WORK/demos.hdf5" --out "$WORK/policy" --epochs 1 --steps-per-epoch 20 --eval-every 0 --overwrite
+    $OLAF/olaf interact --task can --policy "$WORK/policy" --n 6 --out "$INTERACTIONS" --overwrite
+  fi
+fi
+[ -f "$WORK/cams.hdf5" ] || $OLAF/olaf collect-demos --task can --n 3 --cameras --out "$WORK/cams.hdf5" --overwrite
+
+$OLAF/olaf export "$INTERACTIONS" "$WORK/lr_interactions" --overwrite
+$OLAF/olaf export "$WORK/cams.hdf5" "$WORK/lr_cams" --overwrite
+# what the olaf side says the frames are, for the lerobot side to compare with
+$OLAF/python - "$INTERACTIONS" "$WORK/cams.hdf5" "$WORK/expected.npz" <<'EOF'
+import sys
+import numpy as np
+from olaf.data.hdf5 import iter_episodes
+labels = np.concatenate([e.extras.get("intv_labels", e.action_modes) for _, e in iter_episodes(sys.argv[1])])
+actions = np.concatenate([e.actions for _, e in iter_episodes(sys.argv[1])]).astype(np.float32)
+cams = [e for _, e in iter_episodes(sys.argv[2])]
+np.savez(sys.argv[3], labels=labels, actions=actions, first=cams[0].obs["agentview_image"][0],
+         second_ep_frame=cams[1].obs["agentview_image"][5])
+EOF
+
+"$VENV/bin/python" - "$WORK" <<'EOF'
+import sys, time
+from pathlib import Path
+import numpy as np
+import torch
+from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+work = Path(sys.argv[1])
+expected = np.load(work / "expected.npz")
+start = time.time()
+ds = LeRobotDataset("olaf/interactions", root=work / "lr_interactions")
+print(ds)
+labels, actions, index = [], [], []
+for i in range(len(ds)):
+    item = ds[i]
+    labels.append(int(item["intv_label"]))
+    actions.append(item["action"].numpy())
+    index.append(int(item["index"]))
+assert index == list(range(ds.num_frames)), "frame indices are not 0..N-1"
+assert np.array_equal(np.array(labels), expected["labels"]), "intv_label differs from the olaf labels"
+assert np.array_equal(np.stack(actions), expected["actions"]), "actions differ"
+interventions = sum(bool(ds[i]["intervention"]) for i in range(len(ds)))
+print(f"interactions: {ds.num_episodes} episodes, {ds.num_frames} frames iterated, labels and actions equal to "
+      f"olaf's, {interventions} intervention frames, task: {ds.meta.tasks.index[0][:60]}... "
+      f"({time.time() - start:.1f} s)")
+print("stats keys:", sorted(ds.meta.stats["action"]))
+
+start = time.time()
+cams = LeRobotDataset("olaf/cams", root=work / "lr_cams", video_backend="pyav")
+for i in range(len(cams)):
+    item = cams[i]
+key = "observation.images.agentview"
+first = (cams[0][key].permute(1, 2, 0).numpy() * 255).round()
+ep1 = cams.meta.episodes[1]["dataset_from_index"]
+second = (cams[ep1 + 5][key].permute(1, 2, 0).numpy() * 255).round()
+err0 = float(np.abs(first - expected["first"]).mean())
+err1 = float(np.abs(second - expected["second_ep_frame"]).mean())
+print(f"cameras: {cams.num_episodes} episodes, {cams.num_frames} frames iterated with their video frames "
+      f"decoded ({cams.meta.features[key]['info']['video.codec']}); mean |decoded - olaf| per pixel: "
+      f"{err0:.1f} (episode 0, frame 0), {err1:.1f} (episode 1, frame 5) of 255 (lossy AV1, crf 30) "
+      f"({time.time() - start:.1f} s)")
+assert err0 < 20 and err1 < 20, "decoded frames do not match the olaf images"
+print("OK: lerobot 0.4.4 loads both folders")
+EOF
