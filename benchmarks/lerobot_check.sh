@@ -19,7 +19,9 @@ mkdir -p "$WORK"
 
 if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -c "import lerobot" 2>/dev/null; then
   python3 -m venv "$VENV"
-  "$VENV/bin/pip" install --quiet "lerobot==0.4.4" "torch==2.9.1" "torchvision==0.24.1"
+  # torchcodec 0.9 is the one built against torch 2.9 (0.10 fails to load beside it); it also needs
+  # the system's FFmpeg libraries (apt-get install ffmpeg), else lerobot's pyav backend is used
+  "$VENV/bin/pip" install --quiet "lerobot==0.4.4" "torch==2.9.1" "torchvision==0.24.1" "torchcodec>=0.9,<0.10"
 fi
 "$VENV/bin/python" -c "import lerobot, torch; print('lerobot', lerobot.__version__, 'torch', torch.__version__)" \
   2>/dev/null || "$VENV/bin/pip" show lerobot | head -2
@@ -76,11 +78,18 @@ print(f"interactions: {ds.num_episodes} episodes, {ds.num_frames} frames iterate
       f"({time.time() - start:.1f} s)")
 print("stats keys:", sorted(ds.meta.stats["action"]))
 
-start = time.time()
-cams = LeRobotDataset("olaf/cams", root=work / "lr_cams", video_backend="pyav")
-for i in range(len(cams)):
-    item = cams[i]
 key = "observation.images.agentview"
+for backend in ("pyav", "torchcodec"):
+    start = time.time()
+    try:
+        cams = LeRobotDataset("olaf/cams", root=work / "lr_cams", video_backend=backend)
+        for i in range(len(cams)):
+            item = cams[i]
+    except Exception as exc:  # torchcodec without the system's FFmpeg libraries
+        print(f"cameras, {backend} backend: could not decode: {str(exc).splitlines()[0][:120]}")
+        continue
+    print(f"cameras, {backend} backend: {cams.num_frames} frames decoded ({time.time() - start:.1f} s)")
+cams = LeRobotDataset("olaf/cams", root=work / "lr_cams", video_backend="pyav")
 first = (cams[0][key].permute(1, 2, 0).numpy() * 255).round()
 ep1 = cams.meta.episodes[1]["dataset_from_index"]
 second = (cams[ep1 + 5][key].permute(1, 2, 0).numpy() * 255).round()
@@ -88,8 +97,7 @@ err0 = float(np.abs(first - expected["first"]).mean())
 err1 = float(np.abs(second - expected["second_ep_frame"]).mean())
 print(f"cameras: {cams.num_episodes} episodes, {cams.num_frames} frames iterated with their video frames "
       f"decoded ({cams.meta.features[key]['info']['video.codec']}); mean |decoded - olaf| per pixel: "
-      f"{err0:.1f} (episode 0, frame 0), {err1:.1f} (episode 1, frame 5) of 255 (lossy AV1, crf 30) "
-      f"({time.time() - start:.1f} s)")
+      f"{err0:.1f} (episode 0, frame 0), {err1:.1f} (episode 1, frame 5) of 255 (lossy AV1, crf 30)")
 assert err0 < 20 and err1 < 20, "decoded frames do not match the olaf images"
 print("OK: lerobot 0.4.4 loads both folders")
 EOF

@@ -37,7 +37,9 @@ def test_reads_hand_written_corrections_it_was_not_trained_on(reader: EmbeddedRe
     intents = [(reader.read(text, scene)[0], grip, motion) for text, grip, motion in HELDOUT]
     gripper = np.mean([i.gripper == g for i, g, _ in intents])
     motion = np.mean([i.motion == m for i, _, m in intents])
-    assert gripper >= 0.8 and motion >= 0.75, (gripper, motion)
+    both = np.mean([i.gripper == g and i.motion == m for i, g, m in intents])
+    # what RESULTS.md claims for these heads (84.7%, 86.4%, 74.6% of 118), floored to the percent
+    assert gripper >= 0.84 and motion >= 0.86 and both >= 0.74, (gripper, motion, both)
 
 
 def test_reads_gripper_and_motion_together(reader: EmbeddedReader) -> None:

@@ -111,7 +111,9 @@ class LanguageModel:
             for i in range(0, len(texts), batch):
                 prompts = [PROMPTS[head].format(text=t.strip().replace('"', "'")) for t in texts[i:i + batch]]
                 enc = self.tokenizer(prompts, return_tensors="pt", padding=True)
-                out = self.model(**enc, output_hidden_states=True)
+                # logits only for the last position: the hidden states read are the same, the vocabulary
+                # projection of every other token (a fifth of the forward pass) is skipped
+                out = self.model(**enc, output_hidden_states=True, logits_to_keep=1)
                 mask = enc["attention_mask"].unsqueeze(-1).float()
                 mean = (out.hidden_states[LAYERS[0]] * mask).sum(1) / mask.sum(1)
                 last = [out.hidden_states[layer][:, -1] for layer in LAYERS]
