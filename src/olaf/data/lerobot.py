@@ -303,33 +303,49 @@ class _Video:
 
 class _ParquetFiles:
     """Rows appended to ``chunk-XXX/file-YYY.parquet`` files under ``template``, a new file once the
-    current one holds ``max_mb``."""
+    current one holds ``max_mb``. Rows are buffered into row groups of about ``group_rows`` rows, so
+    the writer's per-row-group metadata stays small and is bounded by the file size."""
 
-    def __init__(self, root: Path, template: str, schema, max_mb: float) -> None:
+    def __init__(self, root: Path, template: str, schema, max_mb: float, group_rows: int = 4096) -> None:
         self.root, self.template, self.schema, self.max_mb = root, template, schema, max_mb
+        self.group_rows = group_rows
         self.chunk = self.file = 0
         self.writer = None
-        self.bytes = 0
+        self.bytes = 0  # in the current file, buffered rows included
+        self.buffer: list = []
 
     def write(self, table) -> tuple[int, int]:
-        _, pq = _pyarrow()
-        if self.writer is not None and self.bytes / 2 ** 20 >= self.max_mb:
-            self.writer.close()
-            self.writer = None
+        """Queue ``table``; returns the (chunk, file) it will be in."""
+        if self.bytes and self.bytes / 2 ** 20 >= self.max_mb:
+            self._flush()
+            self._close_file()
             self.chunk, self.file = (self.chunk + 1, 0) if self.file == CHUNKS_SIZE - 1 else (self.chunk, self.file + 1)
+            self.bytes = 0
+        self.buffer.append(table)
+        self.bytes += table.nbytes
+        if sum(t.num_rows for t in self.buffer) >= self.group_rows:
+            self._flush()
+        return self.chunk, self.file
+
+    def _flush(self) -> None:
+        if not self.buffer:
+            return
+        pa, pq = _pyarrow()
         if self.writer is None:
             path = self.root / self.template.format(chunk_index=self.chunk, file_index=self.file)
             path.parent.mkdir(parents=True, exist_ok=True)
             self.writer = pq.ParquetWriter(path, self.schema, compression="snappy")
-            self.bytes = 0
-        self.writer.write_table(table)
-        self.bytes += table.nbytes
-        return self.chunk, self.file
+        self.writer.write_table(pa.concat_tables(self.buffer), row_group_size=10 ** 9)
+        self.buffer = []
 
-    def close(self) -> None:
+    def _close_file(self) -> None:
         if self.writer is not None:
             self.writer.close()
             self.writer = None
+
+    def close(self) -> None:
+        self._flush()
+        self._close_file()
 
 
 def _table_rows(name: str, columns: dict[str, np.ndarray], episode_index: int, fps: int) -> list[dict[str, Any]]:
@@ -396,6 +412,7 @@ def export_lerobot(path: str | Path, out: str | Path, task_text: str, fps: int =
         if tmp.exists():
             shutil.rmtree(tmp)
         tmp.mkdir()
+        (tmp / "meta").mkdir()
         try:
             report = _write(f, names, first, layout, features, tmp, task_text, fps, videos, robot_type,
                             {"env_args": env_args, "data_attrs": data_attrs, "source": str(path)}, progress, pa, pq)
@@ -543,7 +560,7 @@ def _flush_rows(rows: list[dict[str, Any]], files, root: Path, pa):
         return files
     table = pa.Table.from_pylist(rows)
     if files is None:
-        files = _ParquetFiles(root, EPISODES_PATH, table.schema, DATA_FILE_MB)
+        files = _ParquetFiles(root, EPISODES_PATH, table.schema, DATA_FILE_MB, group_rows=64)
     else:
         table = table.cast(files.schema)
     files.write(table)
