@@ -83,12 +83,22 @@ def test_browser_teach_session(can_policy: Path, can_demos: Path, tmp_path: Path
         browser.find_element(By.ID, "correction").send_keys("Move to your left to get above the can.")
         browser.find_element(By.ID, "takeover").click()
         browser.find_element(By.ID, "send").click()
+        # the read-back (the embedded critic, at the stop's state) shows before anything is used
+        until(lambda: status() == "confirm", "the read-back")
+        intent = browser.find_element(By.ID, "rb_intent").text
+        move = browser.find_element(By.ID, "rb_move").text
+        assert intent.startswith("left") and move.startswith("+y (left) by 0.2"), (intent, move)
+        assert "waiting for you" in browser.find_element(By.ID, "corrections").text
+        browser.save_screenshot(str(tmp_path / "readback.png"))
+        browser.find_element(By.ID, "confirm").click()
         until(lambda: status() == "intervening", "the take-over")
         ActionChains(browser).key_down("a").pause(0.5).key_up("a").perform()  # drive to the robot's left
         browser.find_element(By.ID, "release").click()
         until(lambda: status() in ("running", "saved", "waiting"), "the release")
         browser.save_screenshot(str(tmp_path / "page.png"))
         until(lambda: int(browser.find_element(By.ID, "saved").text) == 1, "the episode to be saved")
+        until(lambda: "yes" in browser.find_element(By.ID, "corrections").text, "the correction list")
+        assert browser.find_element(By.ID, "episodes").text.count("\n") == 1  # header + the saved episode
     finally:
         browser.quit()
         server.shutdown()
@@ -106,6 +116,8 @@ def test_browser_teach_session(can_policy: Path, can_demos: Path, tmp_path: Path
     driven = episode.actions[modes == 1]
     assert np.any(driven[:, 1] > 0) and np.allclose(driven[:, [0, 2, 3, 4, 5]], 0)  # only +y: the robot's left
     assert (tmp_path / "page.png").stat().st_size > 10_000
+    (readback,) = episode.attrs["readbacks"]
+    assert readback["used"] and readback["step"] == stop and readback["text"] == list(table["text"])[0]
 
 
 def test_token_is_required_off_loopback(can_policy: Path, tmp_path: Path) -> None:
@@ -115,6 +127,7 @@ def test_token_is_required_off_loopback(can_policy: Path, tmp_path: Path) -> Non
 
 def test_requests_without_the_token_are_refused(can_policy: Path, tmp_path: Path) -> None:
     base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(tmp_path / "b.hdf5"),
+                                              readback="none",
                                               host="0.0.0.0", port=0, token="s3cret"))
     try:
         assert _post(base + "/api/start", {})[0] == 401
@@ -138,7 +151,7 @@ def test_page_pipeline_relabels_retrains_and_evaluates(can_policy: Path, can_dem
     """Teach one episode through the page's API, then relabel -> retrain -> evaluate from it."""
     out = tmp_path / "c.hdf5"
     base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(out), demos=str(can_demos),
-                                              port=0, hz=0, max_stops=1, epochs=1, eval_n=2))
+                                              port=0, hz=0, max_stops=1, epochs=1, eval_n=2, readback="keyword"))
 
     def state() -> dict:
         with urllib.request.urlopen(base + "/api/state", timeout=10) as response:
@@ -161,8 +174,19 @@ def test_page_pipeline_relabels_retrains_and_evaluates(can_policy: Path, can_dem
         until(lambda s: s["status"] == "running" and s["step"] >= 16)
         _post(base + "/api/stop", {}, driver)
         until(lambda s: s["status"] == "stopped")
+        assert _post(base + "/api/confirm", {}, driver)[0] == 400  # nothing to confirm yet
+        assert _post(base + "/api/correct", {"text": "Go to your right."}, driver)[0] == 200
+        first = until(lambda s: s["status"] == "confirm")["readback"]
+        assert first["intent"] == "right, keep the gripper" and first["move"].startswith("-y (right)"), first
+        # the person sees it is not what they meant and rephrases before anything is saved
         assert _post(base + "/api/correct", {"text": "Go down to the can."}, driver)[0] == 200
-        until(lambda s: s["episodes"] == 1)
+        second = until(lambda s: s["status"] == "confirm" and s["readback"]["text"] != "Go to your right.")
+        assert second["readback"]["intent"] == "down, keep the gripper", second["readback"]
+        assert [c["text"] for c in second["corrections"]] == ["Go to your right.", "Go down to the can."]
+        assert _post(base + "/api/confirm", {}, driver)[0] == 200
+        saved = until(lambda s: s["episodes"] == 1)
+        assert [c["used"] for c in saved["corrections"]] == [False, True]
+        assert saved["saved"] == [{"episode": 0, "steps": saved["saved"][0]["steps"], "stops": 1, "success": False}]
         assert _post(base + "/api/pipeline", {}, driver)[0] == 200
         final = until(lambda s: s["pipeline"].startswith(("done", "failed")), 300)
         assert final["pipeline"].startswith("done: 15 steps relabeled"), final["pipeline"]
@@ -196,6 +220,7 @@ def test_hostile_requests_cost_neither_data_nor_control(can_policy: Path, tmp_pa
 
     out = tmp_path / "h.hdf5"
     base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(out), port=0, hz=0,
+                                              readback="none",
                                               max_stops=1))
     port = server.server_address[1]
 
@@ -286,10 +311,12 @@ def test_route_fuzz_gets_an_answer_every_time(can_policy: Path, tmp_path: Path) 
 
     out = tmp_path / "fuzz.hdf5"
     base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(out), port=0, hz=0,
+                                              readback="none",
                                               max_stops=1))
     port = server.server_address[1]
     rng = np.random.default_rng(0)
-    routes = ["/api/start", "/api/stop", "/api/correct", "/api/keys", "/api/release", "/api/state", "/api/frame.png",
+    routes = ["/api/start", "/api/stop", "/api/correct", "/api/confirm", "/api/keys", "/api/release", "/api/state",
+              "/api/frame.png",
               "/api/video", "/", "/api/nope", "/../etc/passwd"]
     bodies = [b"", b"{}", b"[]", b"null", b'"text"', b"{", b"\xff\xfe", b'{"text": 5}', b'{"text": "go left"}',
               b'{"text": "\\u0000"}', b'{"pressed": "w"}', b'{"pressed": [1, 2]}', b'{"pressed": ["left"]}',

@@ -251,7 +251,8 @@ def _cmd_interact(args: argparse.Namespace) -> int:
 
     config = InteractConfig(task=args.task, policy=args.policy, user=args.user, feedback=args.feedback, n=args.n,
                             intervene=args.intervene, k=args.k, seed=args.seed, max_stops=args.max_stops,
-                            vague_rate=args.vague_rate, wrong_rate=args.wrong_rate)
+                            vague_rate=args.vague_rate, wrong_rate=args.wrong_rate,
+                            user_options={"readback": args.readback, "k": args.k} if args.user == "keyboard" else {})
     summary = interact(config, args.out, overwrite=args.overwrite, progress=args.user == "simulated")
     print(summary.text())
     return 130 if summary.interrupted else 0
@@ -262,7 +263,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
 
     serve(ServeConfig(task=args.task, policy=args.policy, out=args.out, demos=args.demos, host=args.host,
                       port=args.port, token=args.token, k=args.k, max_stops=args.max_stops, hz=args.hz,
-                      overwrite=args.overwrite))
+                      overwrite=args.overwrite, readback=args.readback))
     return 0
 
 
@@ -414,6 +415,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-stops", type=_positive_int, default=3, help="stops per episode with --intervene")
     p.add_argument("--vague-rate", type=float, default=0.0, help="share of vague corrections")
     p.add_argument("--wrong-rate", type=float, default=0.0, help="share of corrections in the wrong direction")
+    p.add_argument("--readback", default="embedded",
+                   help="with --user keyboard: the critic that says back what it made of each correction "
+                        "before it is used (none: off)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", required=True, help="output HDF5 file")
     p.add_argument("--overwrite", action="store_true")
@@ -473,6 +477,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--k", type=_positive_int, default=DEFAULT_K, help="pre-intervention steps (default %(default)s)")
     p.add_argument("--max-stops", type=_positive_int, default=3)
     p.add_argument("--hz", type=float, default=20.0, help="robot speed in steps per second (default 20)")
+    p.add_argument("--readback", default="embedded",
+                   help="critic that says back what it made of each correction before it is used "
+                        "(embedded, keyword, openai, ...; none: off)")
     p.add_argument("--overwrite", action="store_true")
     p.set_defaults(func=_cmd_serve)
 

@@ -111,6 +111,9 @@ def run_interaction_episode(env: TaskEnv, runner: PolicyRunner, user: User, seed
     episode.dones[-1] = 1
     episode.extras[INTV_LABELS_KEY] = label_episode(episode.action_modes, [s for s, *_ in stops], k)
     episode.tables[CORRECTIONS_KEY] = _corrections_table(stops, episode.states.shape[1])
+    readbacks = getattr(user, "readbacks", None)
+    if getattr(user, "reader", None) is not None and readbacks is not None:
+        episode.attrs["readbacks"] = [dict(r) for r in readbacks]  # what the person was told, per reading
     return episode
 
 

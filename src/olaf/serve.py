@@ -88,6 +88,7 @@ class ServeConfig:
     epochs: int = 20  # retraining from the page
     eval_n: int = 10
     device: str = "auto"  # where the page's retraining runs
+    readback: str = "embedded"  # the critic that says back what it made of each correction ("none": off)
 
 
 class Session:
@@ -100,7 +101,15 @@ class Session:
         check_task(info, config.task)
         self.runner = PolicyRunner(policy)
         self.controls = Controls(hz=config.hz)
-        self.user = HumanUser(self.controls, on_step=self._grab)
+        self.reader = None
+        if config.readback != "none":
+            from olaf.critic import CRITICS
+            from olaf.critic.readback import Reader
+
+            self.reader = Reader(CRITICS.check(config.readback), k=config.k)
+        self.user = HumanUser(self.controls, on_step=self._grab, reader=self.reader)
+        self.corrections: list[dict] = []  # every read-back of the session, with its episode
+        self.saved: list[dict] = []  # every saved episode: index, steps, stops, success
         self.env = None
         self.error = ""
         self.built = threading.Event()
@@ -136,6 +145,8 @@ class Session:
             self.built.set()
             return
         self.built.set()
+        if self.reader is not None:
+            self.reader.warm()  # the embedded model loads while the person watches the first episode
         with stack:
             try:
                 while not self.controls.quit:
@@ -144,6 +155,11 @@ class Session:
                                                       max_stops=self.config.max_stops)
                     episode.attrs["user"] = "browser"
                     rec.add(episode)
+                    with self._lock:
+                        stops = len(episode.tables.get("corrections", {}).get("step", []))
+                        self.saved.append({"episode": self.episodes, "steps": len(episode), "stops": stops,
+                                           "success": bool(episode.attrs.get("success"))})
+                        self.corrections += [{"episode": self.episodes, **r} for r in self.user.readbacks]
                     self.episodes += 1
                     self.controls.set_status("saved")
             except Quit:
@@ -170,8 +186,11 @@ class Session:
             other = bool(self.driver and driver != self.driver
                          and time.monotonic() - self.driver_seen < DRIVER_TIMEOUT)
             frame = self.frame_id
+            history = self.corrections + [{"episode": self.episodes, **r} for r in self.user.readbacks]
+            saved = list(self.saved)
         state = {**self.controls.snapshot(), "step": self.user.steps, "episodes": self.episodes, "frame": frame,
-                 "driven_by_other": other, "pipeline": self.pipeline, "videos": sorted(self.videos)}
+                 "driven_by_other": other, "pipeline": self.pipeline, "videos": sorted(self.videos),
+                 "corrections": history, "saved": saved}
         if self.error:
             state["status"] = f"error: {self.error}"
         return state
@@ -302,7 +321,9 @@ def make_handler(session: Session, token: str | None):
             actions = {"/api/start": lambda: session.controls.start(),
                        "/api/stop": lambda: session.controls.stop(),
                        "/api/correct": lambda: session.controls.correct(body.get("text", ""),
-                                                                         bool(body.get("take_over"))),
+                                                                         bool(body.get("take_over")),
+                                                                         bool(body.get("confirm"))),
+                       "/api/confirm": lambda: session.controls.confirm(body.get("take_over")),
                        "/api/keys": lambda: session.controls.keys(body.get("pressed", []),
                                                                   body.get("gripper_closed")),
                        "/api/release": lambda: session.controls.release(),

@@ -23,7 +23,7 @@ def test_keyboard_session_in_tmux(can_policy: Path, tmp_path: Path) -> None:
     out = tmp_path / "kb.hdf5"
     session = f"olaf{time.time_ns()}"
     command = (f"{sys.executable} -m olaf.cli interact --task can --policy {can_policy} --user keyboard --n 1 "
-               f"--max-stops 2 --out {out}; echo EXIT=$?; sleep 60")
+               f"--max-stops 2 --readback keyword --out {out}; echo EXIT=$?; sleep 60")
     _tmux("new-session", "-d", "-s", session, "-x", "200", "-y", "50", command)
 
     def screen() -> str:
@@ -46,6 +46,10 @@ def test_keyboard_session_in_tmux(can_policy: Path, tmp_path: Path) -> None:
         _tmux("send-keys", "-t", session, "Move to your right, the can is there.", "Enter")
         until("take over")
         _tmux("send-keys", "-t", session, "y", "Enter")
+        # the read-back: what the critic made of it, and the relabel it will give, before it is used
+        until("use it?")
+        assert "read as: right, keep the gripper. relabel: -y (right) by 0.2" in screen(), screen()
+        _tmux("send-keys", "-t", session, "Enter")
         until("you drive")
         for _ in range(3):
             _tmux("send-keys", "-t", session, "d")
@@ -57,6 +61,7 @@ def test_keyboard_session_in_tmux(can_policy: Path, tmp_path: Path) -> None:
     (name, episode), = list(iter_episodes(out))
     table = episode.tables["corrections"]
     assert list(table["text"]) == ["Move to your right, the can is there."]
+    assert [r["intent"] for r in episode.attrs["readbacks"]] == ["right, keep the gripper"]
     stop = int(table["step"][0])
     labels, modes = episode.extras["intv_labels"], episode.action_modes
     assert (labels[max(0, stop - 15):stop] == -10).all() and modes[stop] == 1

@@ -63,8 +63,10 @@ def describe(decision: Decision, scale: float, k: int) -> tuple[str, str]:
     if decision.index is None:
         return ", ".join(words), ""
     axis, sign = ONEDIM_MOVES[decision.index]
-    grip = {"keep": "gripper as the policy had it", "open": "gripper open", "close": "gripper closed"}[
-        decision.grip_name()]
+    state = {"keep": "as the policy had it", "open": "open", "close": "closed"}[decision.grip_name()]
+    grip = f"gripper {state}"
+    if intent and intent.get("gripper", "keep") == "keep":
+        grip = f"gripper as the policy had it ({state})"
     move = (f"{'+' if sign > 0 else '-'}{axis} ({MOVE_WORDS[(axis, sign)]}) by {scale:g}, {grip}, on each of the "
             f"{k} steps before the stop")
     if not words:  # an LLM critic: its choice is the reading

@@ -43,7 +43,10 @@ class Controls:
     pressed: frozenset[str] = frozenset()
     gripper_closed: bool = False
     quit: bool = False
-    status: str = "idle"  # idle, running, stopped, intervening, saved
+    # idle, waiting, running, stopped, correcting, reading, confirm, confirmed, intervening, saving, saved
+    status: str = "idle"
+    confirmed: bool = False
+    readback: dict | None = None  # what the critic made of the correction being confirmed
 
     def start(self) -> None:
         with self._lock:
@@ -56,13 +59,25 @@ class Controls:
                 self.stop_requested = True
             self._lock.notify_all()
 
-    def correct(self, text: str, take_over: bool = False) -> None:
+    def correct(self, text: str, take_over: bool = False, confirm: bool = False) -> None:
+        """Post a correction (again, to rephrase one being confirmed). With a read-back, the loop
+        shows what the critic made of it and waits for :meth:`confirm`, unless ``confirm``."""
         text = check_correction(text)
         with self._lock:
-            if self.status != "stopped":
+            if self.status not in ("stopped", "confirm"):
                 raise OlafError("the robot is not stopped: stop it before correcting it")
-            self.correction, self.take_over = text, bool(take_over)
+            self.correction, self.take_over, self.confirmed = text, bool(take_over), bool(confirm)
             self.status = "correcting"
+            self._lock.notify_all()
+
+    def confirm(self, take_over: bool | None = None) -> None:
+        """Use the correction as read back (optionally changing whether to take over)."""
+        with self._lock:
+            if self.status != "confirm":
+                raise OlafError("there is no read-back to confirm: send a correction first")
+            self.confirmed = True
+            if take_over is not None:
+                self.take_over = bool(take_over)
             self._lock.notify_all()
 
     def keys(self, pressed: list[str], gripper_closed: bool | None = None) -> None:
@@ -100,7 +115,7 @@ class Controls:
     def snapshot(self) -> dict:
         with self._lock:
             return {"status": self.status, "started": self.started, "pressed": sorted(self.pressed),
-                    "gripper_closed": self.gripper_closed}
+                    "gripper_closed": self.gripper_closed, "readback": self.readback}
 
 
 class Quit(KeyboardInterrupt):
@@ -110,10 +125,12 @@ class Quit(KeyboardInterrupt):
 class HumanUser(User):
     name = "human"
 
-    def __init__(self, controls: Controls, kind: str = "person", on_step=None) -> None:
+    def __init__(self, controls: Controls, kind: str = "person", on_step=None, reader=None) -> None:
         self.controls = controls
         self.kind = kind
         self.on_step = on_step  # called with the env after every step (the browser's camera view)
+        self.reader = reader  # olaf.critic.readback.Reader: says back what the critic made of a correction
+        self.readbacks: list[dict] = []  # this episode's, in order (the last one per stop was used)
         self.steps = 0
         self._last = 0.0
 
@@ -129,8 +146,10 @@ class HumanUser(User):
 
     def reset(self, env: TaskEnv, seed: int) -> None:
         c = self.controls
+        self.readbacks = []
         with c._lock:
             c.stop_requested, c.correction, c.take_over, c.released = False, None, False, False
+            c.confirmed, c.readback = False, None
             c.status = "waiting"
         if self.on_step is not None:
             self.on_step(env)
@@ -152,9 +171,34 @@ class HumanUser(User):
             c.status, c.stop_requested = "stopped", False
         if not c.wait(lambda: c.correction is not None):
             raise Quit()
+        while True:
+            with c._lock:
+                text, c.correction = c.correction, None
+                confirmed = c.confirmed
+            if self.reader is None:
+                break
+            with c._lock:
+                c.status = "reading"
+            readback = {"step": int(env.t), **self.reader.read(env, text, action).to_dict(), "used": False}
+            self.readbacks.append(readback)
+            with c._lock:
+                c.readback, c.status = readback, "confirm"
+            if confirmed:
+                break
+            if not c.wait(lambda: c.confirmed or c.correction is not None):
+                raise Quit()
+            with c._lock:
+                if c.correction is None:  # confirmed as read back
+                    readback["used"] = True
+                    break
         with c._lock:
-            text, c.correction = c.correction, None
+            c.readback, c.confirmed = None, False
+            if c.status == "confirm":
+                c.status = "confirmed"
             c.gripper_closed = float(action[6]) > 0
+            c._lock.notify_all()
+        if self.readbacks and confirmed:
+            self.readbacks[-1]["used"] = True
         return Correction(text=text, kind=self.kind, mistake="", intent={}, onset=-1)
 
     def wants_to_intervene(self) -> bool:

@@ -1,7 +1,9 @@
 """``olaf interact --user keyboard``: teach the robot from a terminal.
 
 Enter starts an episode; space stops the robot; then type the correction (Enter) and answer
-whether to take over. Taking over: w/s forward/backward, a/d left/right (the robot's), r/f up/down,
+whether to take over. The terminal then says what the critic made of the correction ("read as:
+left, keep the gripper. relabel: +y (left) by 0.2 ...") and asks whether to use it; "n" lets the
+person type it again. Taking over: w/s forward/backward, a/d left/right (the robot's), r/f up/down,
 q/e turn left/right, g toggles the gripper, x (or Enter) hands the robot back. Ctrl-C or ``Q``
 ends the session; finished episodes are kept.
 """
@@ -30,8 +32,16 @@ HELP = ("keys: Enter start | space stop | while driving: w/s a/d r/f q/e move, g
 class KeyboardUser(HumanUser):
     name = "keyboard"
 
-    def __init__(self, hz: float = 20.0, stdin: TextIO | None = None, stdout: TextIO | None = None) -> None:
-        super().__init__(Controls(hz=hz), kind="person")
+    def __init__(self, hz: float = 20.0, stdin: TextIO | None = None, stdout: TextIO | None = None,
+                 readback: str = "embedded", k: int = 15) -> None:
+        reader = None
+        if readback != "none":
+            from olaf.critic import CRITICS
+            from olaf.critic.readback import Reader
+
+            reader = Reader(CRITICS.check(readback), k=k)
+            reader.warm()
+        super().__init__(Controls(hz=hz), kind="person", reader=reader)
         self.stdin = stdin or sys.stdin
         self.stdout = stdout or sys.stdout
         if not self.stdin.isatty():
@@ -65,13 +75,32 @@ class KeyboardUser(HumanUser):
             self.say(HELP)
             while not c.quit:
                 status = c.snapshot()["status"]
-                if status != shown and status not in ("idle", "correcting"):
+                if status != shown and status not in ("idle", "correcting", "confirm", "confirmed"):
                     shown = status
                     self.say({"waiting": "ready: press Enter to start the episode",
                               "running": "robot running: press space to stop it",
                               "intervening": "you drive: w/s a/d r/f q/e, g gripper, x to hand back",
                               "stopped": "stopped",
+                              "reading": "reading your correction...",
                               "saving": "episode done"}.get(status, status))
+                readback = c.snapshot()["readback"]
+                if status == "confirm" and readback is not None:
+                    shown = status
+                    if readback.get("ok"):
+                        self.say(f"read as: {readback['intent']}. relabel: {readback['move']}")
+                    else:
+                        self.say(f"read as: {readback.get('intent') or '?'}; no relabel ({readback.get('error')})")
+                    answer = self._line("use it? [Y/n] (n: type it again) ", attrs)
+                    try:
+                        if answer.strip().lower().startswith("n"):
+                            text = self._line("correction> ", attrs)
+                            c.correct(text, take_over=c.take_over)
+                        else:
+                            c.confirm()
+                            c.wait(lambda: c.status != "confirm", timeout=5.0)  # the loop has taken it
+                    except OlafError as exc:
+                        self.say(f"not taken: {exc}")
+                    continue
                 if status == "stopped":
                     text = self._line(f"stopped at step {self.steps}. correction> ", attrs)
                     answer = self._line("take over with the keyboard? [y/N] ", attrs)
