@@ -127,7 +127,7 @@ def test_token_is_required_off_loopback(can_policy: Path, tmp_path: Path) -> Non
 
 def test_requests_without_the_token_are_refused(can_policy: Path, tmp_path: Path) -> None:
     base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(tmp_path / "b.hdf5"),
-                                              readback="none",
+                                              readback="none", display=0,
                                               host="0.0.0.0", port=0, token="s3cret"))
     try:
         assert _post(base + "/api/start", {})[0] == 401
@@ -174,6 +174,19 @@ def test_page_pipeline_relabels_retrains_and_evaluates(can_policy: Path, can_dem
         until(lambda s: s["status"] == "running" and s["step"] >= 16)
         _post(base + "/api/stop", {}, driver)
         until(lambda s: s["status"] == "stopped")
+        # the people's view: front + wrist cameras at 480x480 each, apart from the policy's 84x84
+        from io import BytesIO
+
+        from PIL import Image
+
+        with urllib.request.urlopen(base + "/api/display.jpg", timeout=10) as response:
+            assert response.headers["Content-Type"] == "image/jpeg"
+            assert Image.open(BytesIO(response.read())).size == (960, 480)
+        with urllib.request.urlopen(base + "/api/stream.mjpg", timeout=10) as stream:
+            assert stream.headers["Content-Type"] == "multipart/x-mixed-replace; boundary=olafframe"
+            head = stream.read(4096)
+            assert head.startswith(b"--olafframe\r\nContent-Type: image/jpeg") and b"\xff\xd8" in head
+        assert state()["display_fps"] is not None
         assert _post(base + "/api/confirm", {}, driver)[0] == 400  # nothing to confirm yet
         assert _post(base + "/api/correct", {"text": "Go to your right."}, driver)[0] == 200
         first = until(lambda s: s["status"] == "confirm")["readback"]
@@ -220,7 +233,7 @@ def test_hostile_requests_cost_neither_data_nor_control(can_policy: Path, tmp_pa
 
     out = tmp_path / "h.hdf5"
     base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(out), port=0, hz=0,
-                                              readback="none",
+                                              readback="none", display=0,
                                               max_stops=1))
     port = server.server_address[1]
 
@@ -311,7 +324,7 @@ def test_route_fuzz_gets_an_answer_every_time(can_policy: Path, tmp_path: Path) 
 
     out = tmp_path / "fuzz.hdf5"
     base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(out), port=0, hz=0,
-                                              readback="none",
+                                              readback="none", display=0,
                                               max_stops=1))
     port = server.server_address[1]
     rng = np.random.default_rng(0)

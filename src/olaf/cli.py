@@ -263,7 +263,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
 
     serve(ServeConfig(task=args.task, policy=args.policy, out=args.out, demos=args.demos, host=args.host,
                       port=args.port, token=args.token, k=args.k, max_stops=args.max_stops, hz=args.hz,
-                      overwrite=args.overwrite, readback=args.readback))
+                      overwrite=args.overwrite, readback=args.readback, display=args.display))
     return 0
 
 
@@ -480,6 +480,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--readback", default="embedded",
                    help="critic that says back what it made of each correction before it is used "
                         "(embedded, keyword, openai, ...; none: off)")
+    p.add_argument("--display", type=_non_negative_int, default=480,
+                   help="size of the people's view (front and wrist cameras, apart from the policy's 84x84; "
+                        "0: off)")
     p.add_argument("--overwrite", action="store_true")
     p.set_defaults(func=_cmd_serve)
 

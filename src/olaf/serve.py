@@ -64,6 +64,9 @@ def png(image: np.ndarray, scale: int = 1) -> bytes:
             + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
 
 
+MJPEG_BOUNDARY = "olafframe"
+
+
 def is_loopback(host: str) -> bool:
     try:
         return ipaddress.ip_address(host).is_loopback
@@ -89,6 +92,7 @@ class ServeConfig:
     eval_n: int = 10
     device: str = "auto"  # where the page's retraining runs
     readback: str = "embedded"  # the critic that says back what it made of each correction ("none": off)
+    display: int = 480  # size of the people's view (agentview + wrist, drawn apart from the policy's); 0: off
 
 
 class Session:
@@ -110,6 +114,7 @@ class Session:
         self.user = HumanUser(self.controls, on_step=self._grab, reader=self.reader)
         self.corrections: list[dict] = []  # every read-back of the session, with its episode
         self.saved: list[dict] = []  # every saved episode: index, steps, stops, success
+        self.display = None  # olaf.envs.display.Display, built with the environment
         self.env = None
         self.error = ""
         self.built = threading.Event()
@@ -123,6 +128,8 @@ class Session:
         self.thread = threading.Thread(target=self._loop, daemon=True)
 
     def _grab(self, env) -> None:
+        if self.display is not None:
+            self.display.submit(env)
         image = env.obs.get("agentview_image")
         if image is not None:
             encoded = png(np.ascontiguousarray(image), 4)
@@ -139,6 +146,11 @@ class Session:
                                                                                  cameras=True))))
             rec = stack.enter_context(recording(self.out, self.env.env_args(), attrs,
                                                 overwrite=self.config.overwrite, progress=False))
+            if self.config.display:
+                from olaf.envs.display import Display
+
+                self.display = Display(self.env, size=self.config.display, max_fps=self.config.hz or 20.0)
+                stack.callback(self.display.close)
         except Exception as exc:
             stack.close()
             self.error = f"could not start the robot: {exc}"
@@ -160,6 +172,7 @@ class Session:
                         self.saved.append({"episode": self.episodes, "steps": len(episode), "stops": stops,
                                            "success": bool(episode.attrs.get("success"))})
                         self.corrections += [{"episode": self.episodes, **r} for r in self.user.readbacks]
+                        self.user.readbacks = []  # saved with the episode; the list shows them from here
                     self.episodes += 1
                     self.controls.set_status("saved")
             except Quit:
@@ -190,7 +203,8 @@ class Session:
             saved = list(self.saved)
         state = {**self.controls.snapshot(), "step": self.user.steps, "episodes": self.episodes, "frame": frame,
                  "driven_by_other": other, "pipeline": self.pipeline, "videos": sorted(self.videos),
-                 "corrections": history, "saved": saved}
+                 "corrections": history, "saved": saved,
+                 "display_fps": round(self.display.fps, 1) if self.display is not None else None}
         if self.error:
             state["status"] = f"error: {self.error}"
         return state
@@ -257,6 +271,27 @@ def make_handler(session: Session, token: str | None):
             self.end_headers()
             self.wfile.write(body)
 
+        def _stream(self) -> None:
+            """The display view as MJPEG: one long response, a part per new frame, until the page goes."""
+            display = session.display
+            if display is None:
+                return self._json(404, {"error": "no display view (started with display off)"})
+            self.send_response(200)
+            self.send_header("Content-Type", f"multipart/x-mixed-replace; boundary={MJPEG_BOUNDARY}")
+            self.send_header("Cache-Control", "no-store")
+            self.end_headers()
+            last = -1
+            try:
+                while not session.controls.quit:
+                    frame, last = display.wait_frame(last, timeout=1.0)
+                    if not frame:
+                        continue
+                    self.wfile.write(f"--{MJPEG_BOUNDARY}\r\nContent-Type: image/jpeg\r\n"
+                                     f"Content-Length: {len(frame)}\r\n\r\n".encode() + frame + b"\r\n")
+                    self.wfile.flush()
+            except (BrokenPipeError, ConnectionResetError):
+                pass  # the page went away
+
         def _json(self, code: int, data: dict) -> None:
             self._send(code, json.dumps(data).encode())
 
@@ -298,6 +333,12 @@ def make_handler(session: Session, token: str | None):
                     return self._json(200, session.state(driver))
                 if url.path == "/api/frame.png":
                     return self._send(200, session.frame, "image/png")
+                if url.path == "/api/display.jpg":
+                    if session.display is None or not session.display.frame_id:
+                        return self._json(404, {"error": "no display view (off, or not rendered yet)"})
+                    return self._send(200, session.display.jpeg()[0], "image/jpeg")
+                if url.path == "/api/stream.mjpg":
+                    return self._stream()
                 if url.path == "/api/video":  # only the files the pipeline wrote, by name
                     path = session.videos.get(query.get("name", [""])[0])
                     if path is None or not path.exists():
