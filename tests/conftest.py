@@ -37,3 +37,24 @@ def can_interactions(can_policy: Path, tmp_path_factory: pytest.TempPathFactory)
     path = tmp_path_factory.mktemp("interactions") / "can.hdf5"
     interact(InteractConfig(task="can", policy=str(can_policy), n=4, k=15), path, progress=False)
     return path
+
+
+@pytest.fixture(scope="session")
+def speak():
+    """``speak(text, path, voice="en-us", pad_seconds=0) -> bytes``: espeak-ng's recording of
+    ``text`` as a WAV file (with trailing silence), for the speech tests."""
+    import subprocess
+    import wave
+
+    def run(text: str, path: Path, voice: str = "en-us", pad_seconds: float = 0.0) -> bytes:
+        subprocess.run(["espeak-ng", "-v", voice, "-w", str(path), text], check=True, capture_output=True)
+        if pad_seconds:  # silence after the words
+            with wave.open(str(path), "rb") as f:
+                params, frames = f.getparams(), f.readframes(f.getnframes())
+            with wave.open(str(path), "wb") as f:
+                f.setparams(params)
+                silence = b"\0" * (params.sampwidth * params.nchannels) * int(params.framerate * pad_seconds)
+                f.writeframes(frames + silence)
+        return path.read_bytes()
+
+    return run

@@ -361,3 +361,60 @@ def test_route_fuzz_gets_an_answer_every_time(can_policy: Path, tmp_path: Path) 
     assert len(statuses) == 400 and {200, 400, 404} <= set(statuses)
     if out.exists():
         check_dataset(out)
+
+
+@pytest.mark.skipif(not (CHROMIUM and CHROMEDRIVER and shutil.which("espeak-ng")),
+                    reason="needs Debian's chromium, chromium-driver and espeak-ng")
+def test_browser_push_to_talk(can_policy: Path, tmp_path: Path, speak) -> None:
+    """Speak through Chromium's fake microphone (an espeak-ng recording), see the transcript, send
+    it, see the read-back, use it: the episode is saved with the spoken words."""
+    from olaf.users import speech
+
+    if not speech.available()[0]:
+        pytest.skip(speech.available()[1])
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    wav = tmp_path / "spoken.wav"
+    speak("Move to your left to get above the can.", wav, pad_seconds=3.0)
+    out = tmp_path / "spoken.hdf5"
+    base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(out), port=0, hz=60.0,
+                                              max_stops=1, display=0, readback="keyword"))
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for flag in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run", "--window-size=1200,900",
+                 "--use-fake-ui-for-media-stream", "--use-fake-device-for-media-stream",
+                 f"--use-file-for-fake-audio-capture={wav}", f"--user-data-dir={tmp_path / 'chrome'}"):
+        options.add_argument(flag)
+    browser = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+    try:
+        wait = WebDriverWait(browser, 90, poll_frequency=0.1)
+        status = lambda: browser.find_element(By.ID, "status").text  # noqa: E731
+        browser.get(base + "/")
+        wait.until(lambda b: status() == "waiting")
+        browser.find_element(By.ID, "start").click()
+        wait.until(lambda b: status() == "running" and int(browser.find_element(By.ID, "step").text) >= 20)
+        ActionChains(browser).send_keys(" ").perform()
+        wait.until(lambda b: status() == "stopped")
+        talk = browser.find_element(By.ID, "talk")
+        ActionChains(browser).click_and_hold(talk).pause(3.5).release(talk).perform()
+        wait.until(lambda b: "heard" in browser.find_element(By.ID, "talk_status").text
+                   or "error" in browser.find_element(By.ID, "talk_status").text.lower())
+        heard = browser.find_element(By.ID, "correction").get_attribute("value")
+        assert "left" in heard.lower() and "can" in heard.lower(), (heard, browser.find_element(
+            By.ID, "talk_status").text)
+        browser.find_element(By.ID, "send").click()
+        wait.until(lambda b: status() == "confirm")
+        assert browser.find_element(By.ID, "rb_intent").text.startswith("left")
+        browser.find_element(By.ID, "confirm").click()
+        wait.until(lambda b: int(browser.find_element(By.ID, "saved").text) == 1)
+    finally:
+        browser.quit()
+        server.shutdown()
+        thread.join(30)
+    (_, episode), = list(iter_episodes(out))
+    assert list(episode.tables["corrections"]["text"]) == [heard]

@@ -93,6 +93,7 @@ class ServeConfig:
     device: str = "auto"  # where the page's retraining runs
     readback: str = "embedded"  # the critic that says back what it made of each correction ("none": off)
     display: int = 480  # size of the people's view (agentview + wrist, drawn apart from the policy's); 0: off
+    speech_prompt: bool = True  # give the transcriber the task's object words (benchmarks/speech_wer.py)
 
 
 class Session:
@@ -115,6 +116,16 @@ class Session:
         self.corrections: list[dict] = []  # every read-back of the session, with its episode
         self.saved: list[dict] = []  # every saved episode: index, steps, stops, success
         self.display = None  # olaf.envs.display.Display, built with the environment
+        from olaf.users import speech
+
+        self.speech = speech.available()  # (ok, why not)
+        self.speech_prompt = None
+        if config.speech_prompt:
+            from olaf.envs import TASKS
+
+            cls = TASKS.load(config.task)
+            self.speech_prompt = speech.domain_prompt(
+                [cls.object_noun, *cls.landmark_aliases, *(obj for obj, _ in cls.stage_goals.values())])
         self.env = None
         self.error = ""
         self.built = threading.Event()
@@ -204,7 +215,8 @@ class Session:
         state = {**self.controls.snapshot(), "step": self.user.steps, "episodes": self.episodes, "frame": frame,
                  "driven_by_other": other, "pipeline": self.pipeline, "videos": sorted(self.videos),
                  "corrections": history, "saved": saved,
-                 "display_fps": round(self.display.fps, 1) if self.display is not None else None}
+                 "display_fps": round(self.display.fps, 1) if self.display is not None else None,
+                 "speech": {"available": self.speech[0], "why": self.speech[1]}}
         if self.error:
             state["status"] = f"error: {self.error}"
         return state
@@ -271,6 +283,24 @@ def make_handler(session: Session, token: str | None):
             self.end_headers()
             self.wfile.write(body)
 
+        def _speech(self, length: int, driver: str | None) -> None:
+            """A push-to-talk recording -> its transcript (the page puts it in the correction box)."""
+            from olaf.users.speech import MAX_BYTES, Transcriber
+
+            if length > MAX_BYTES:
+                return self._json(413, {"error": f"the recording is over {MAX_BYTES} bytes (at most about 15 s)"})
+            audio = self.rfile.read(length)
+            try:
+                driver = session.claim(driver)
+                result = Transcriber().transcribe(audio, session.speech_prompt)
+            except PermissionError as exc:
+                return self._json(409, {"error": str(exc)})
+            except OlafError as exc:
+                return self._json(400, {"error": str(exc), "driver": driver})
+            return self._json(200, {"ok": True, "driver": driver, "text": result.text,
+                                    "audio_seconds": round(result.audio_seconds, 2),
+                                    "seconds": round(result.seconds, 2)})
+
         def _stream(self) -> None:
             """The display view as MJPEG: one long response, a part per new frame, until the page goes."""
             display = session.display
@@ -310,8 +340,11 @@ def make_handler(session: Session, token: str | None):
             if token is None and urlparse(f"//{host}").hostname not in LOOPBACK_NAMES:
                 return f"Host {host!r} is not this server"
             if method == "POST":
-                if self.headers.get("Content-Type", "").split(";")[0].strip().lower() != "application/json":
-                    return "state-changing requests must be application/json"
+                kind = self.headers.get("Content-Type", "").split(";")[0].strip().lower()
+                # audio/* is no more a cross-site "simple" request than JSON is (both need a preflight)
+                wanted = "audio/*" if urlparse(self.path).path == "/api/speech" else "application/json"
+                if not (kind.startswith("audio/") if wanted == "audio/*" else kind == wanted):
+                    return f"this request must be {wanted}"
                 origin = self.headers.get("Origin")
                 if origin is not None and urlparse(origin).netloc != host:
                     return f"Origin {origin!r} is not this page"
@@ -351,6 +384,8 @@ def make_handler(session: Session, token: str | None):
                 length = -1
             if length < 0:
                 return self._json(400, {"error": "Content-Length must be a whole number >= 0"})
+            if url.path == "/api/speech":
+                return self._speech(length, driver)
             if length > MAX_BODY:
                 return self._json(413, {"error": f"request body over {MAX_BODY} bytes"})
             try:
