@@ -44,12 +44,18 @@ def check_output_path(path: str | Path, overwrite: bool) -> Path:
         raise OlafError(f"{path} already exists; pass --overwrite to replace it")
     if path.is_dir():
         raise OlafError(f"{path} is a directory, not a dataset file")
+    writable_parent(path)
+    return path
+
+
+def writable_parent(path: Path) -> Path:
+    """``path``'s folder, if it exists and can be written; else one clear error."""
     parent = path.parent if str(path.parent) else Path(".")
-    if not parent.exists():
+    if not parent.is_dir():
         raise OlafError(f"cannot write {path}: directory {parent} does not exist")
     if not os.access(parent, os.W_OK):
         raise OlafError(f"cannot write {path}: directory {parent} is not writable")
-    return path
+    return parent
 
 
 def _write_episode(group: h5py.Group, episode: Episode, compress: bool) -> None:

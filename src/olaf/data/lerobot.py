@@ -48,7 +48,15 @@ from typing import Any
 import numpy as np
 
 from olaf.data.episode import Episode
-from olaf.data.hdf5 import DatasetWriter, check_output_path, env_args_of, episode_names, open_dataset, read_episode
+from olaf.data.hdf5 import (
+    DatasetWriter,
+    check_output_path,
+    env_args_of,
+    episode_names,
+    open_dataset,
+    read_episode,
+    writable_parent,
+)
 from olaf.data.interactions import INTV_LABELS_KEY, IntvLabel
 from olaf.data.schema import ACTION_DIM, ActionMode
 from olaf.errors import DatasetError, OlafError
@@ -369,12 +377,7 @@ def _output_folder(out: Path, overwrite: bool) -> Path:
         raise OlafError(f"{out} already exists; pass --overwrite to replace it")
     if out.exists() and not out.is_dir():
         raise OlafError(f"{out} exists and is not a folder")
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise OlafError(f"cannot write {out}: folder {parent} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise OlafError(f"cannot write {out}: folder {parent} is not writable")
-    return parent / f".{out.name}.partial-{os.getpid()}"
+    return writable_parent(out) / f".{out.name}.partial-{os.getpid()}"
 
 
 def _replace_folder(tmp: Path, out: Path) -> None:
