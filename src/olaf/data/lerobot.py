@@ -310,7 +310,7 @@ class _Video:
 
 
 class _ParquetFiles:
-    """Rows appended to ``chunk-XXX/file-YYY.parquet`` files under ``template``, a new file once the
+    """Rows appended to ``chunk-NNN/file-MMM.parquet`` files under ``template``, a new file once the
     current one holds ``max_mb``. Rows are buffered into row groups of about ``group_rows`` rows, so
     the writer's per-row-group metadata stays small and is bounded by the file size."""
 
