@@ -94,9 +94,46 @@ class Display:
             self._lock.notify_all()
         self.thread.join(timeout=5)
 
+    def _renderer(self):
+        """An offscreen MuJoCo renderer with its own GL context, on the backend robosuite uses
+        (``MUJOCO_GL``, egl by default here): mujoco's ``Renderer`` would pick GLFW when mujoco was
+        imported before that variable was set, and GLFW has no display to open on a server."""
+        import os
+
+        mujoco, size = self.mujoco, self.size
+        backend = os.environ.get("MUJOCO_GL", "egl").lower()
+        if backend == "osmesa":
+            from mujoco.osmesa import GLContext
+        elif backend == "egl":
+            from mujoco.egl import GLContext
+        else:
+            raise RuntimeError(f"MUJOCO_GL={backend!r}: the display renders with egl or osmesa")
+        context = GLContext(size, size)
+        context.make_current()
+        scene = mujoco.MjvScene(self.model, maxgeom=10000)
+        option, perturb, camera = mujoco.MjvOption(), mujoco.MjvPerturb(), mujoco.MjvCamera()
+        camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        con = mujoco.MjrContext(self.model, mujoco.mjtFontScale.mjFONTSCALE_150)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, con)
+        viewport = mujoco.MjrRect(0, 0, size, size)
+
+        def render(cam_id: int) -> np.ndarray:
+            camera.fixedcamid = cam_id
+            mujoco.mjv_updateScene(self.model, self.data, option, perturb, camera, mujoco.mjtCatBit.mjCAT_ALL, scene)
+            mujoco.mjr_render(viewport, scene, con)
+            rgb = np.empty((size, size, 3), dtype=np.uint8)
+            mujoco.mjr_readPixels(rgb, None, viewport, con)
+            return rgb[::-1]  # OpenGL's rows come bottom first
+
+        def close() -> None:
+            con.free()
+            context.free()
+
+        return render, close
+
     def _run(self) -> None:
         try:
-            renderer = self.mujoco.Renderer(self.model, self.size, self.size)
+            render, close = self._renderer()
         except Exception as exc:  # no GL here: the page keeps the policy's own view
             self.error = f"no display render: {exc}"
             self._ready.set()
@@ -116,10 +153,7 @@ class Display:
                     self._new = False
                 self.mujoco.mj_forward(self.model, self.data)  # positions of everything, from the state
                 start = time.perf_counter()
-                images = []
-                for cam in self.cameras:
-                    renderer.update_scene(self.data, camera=cam)
-                    images.append(renderer.render())
+                images = [render(self.cam_ids[cam]) for cam in self.cameras]
                 encoded = self._encode(images)
                 with self._lock:
                     self.frame, self.frame_id = encoded, self.frame_id + 1
@@ -131,7 +165,7 @@ class Display:
                 if spare > 0:
                     time.sleep(spare)
         finally:
-            renderer.close()
+            close()
 
     def _encode(self, images: list[np.ndarray]) -> bytes:
         from PIL import Image, ImageDraw
