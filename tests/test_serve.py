@@ -29,6 +29,11 @@ def _start(config: ServeConfig) -> tuple[str, threading.Thread, object]:
     return f"http://127.0.0.1:{server.server_address[1]}", thread, server
 
 
+def _state(base: str) -> dict:
+    with urllib.request.urlopen(base + "/api/state", timeout=10) as response:
+        return json.loads(response.read())
+
+
 def _post(url: str, body: dict, headers: dict | None = None) -> tuple[int, dict]:
     request = urllib.request.Request(url, data=json.dumps(body).encode(), method="POST",
                                      headers={"Content-Type": "application/json", **(headers or {})})
@@ -74,6 +79,19 @@ def test_browser_teach_session(can_policy: Path, can_demos: Path, tmp_path: Path
         until(lambda: status() == "waiting", "the page")
         browser.find_element(By.ID, "start").click()
         until(lambda: status() == "running" and step() >= 20, "the robot to run")
+        # the people's view: front + wrist cameras at 480x480 each, apart from the policy's 84x84
+        from io import BytesIO
+
+        from PIL import Image
+
+        with urllib.request.urlopen(base + "/api/display.jpg", timeout=10) as response:
+            assert response.headers["Content-Type"] == "image/jpeg"
+            assert Image.open(BytesIO(response.read())).size == (960, 480)
+        with urllib.request.urlopen(base + "/api/stream.mjpg", timeout=10) as stream:
+            assert stream.headers["Content-Type"] == "multipart/x-mixed-replace; boundary=olafframe"
+            head = stream.read(4096)
+            assert head.startswith(b"--olafframe\r\nContent-Type: image/jpeg") and b"\xff\xd8" in head
+        assert _state(base)["display_fps"] is not None
         # a second client cannot take over the robot this page drives (its Stop would be honoured)
         code, reply = _post(base + "/api/release", {})
         assert code == 409 and "another connection drives" in reply["error"]
@@ -151,7 +169,8 @@ def test_page_pipeline_relabels_retrains_and_evaluates(can_policy: Path, can_dem
     """Teach one episode through the page's API, then relabel -> retrain -> evaluate from it."""
     out = tmp_path / "c.hdf5"
     base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(out), demos=str(can_demos),
-                                              port=0, hz=0, max_stops=1, epochs=1, eval_n=2, readback="keyword"))
+                                              port=0, hz=0, max_stops=1, epochs=1, eval_n=2, readback="keyword",
+                                              display=0))
 
     def state() -> dict:
         with urllib.request.urlopen(base + "/api/state", timeout=10) as response:
@@ -174,19 +193,6 @@ def test_page_pipeline_relabels_retrains_and_evaluates(can_policy: Path, can_dem
         until(lambda s: s["status"] == "running" and s["step"] >= 16)
         _post(base + "/api/stop", {}, driver)
         until(lambda s: s["status"] == "stopped")
-        # the people's view: front + wrist cameras at 480x480 each, apart from the policy's 84x84
-        from io import BytesIO
-
-        from PIL import Image
-
-        with urllib.request.urlopen(base + "/api/display.jpg", timeout=10) as response:
-            assert response.headers["Content-Type"] == "image/jpeg"
-            assert Image.open(BytesIO(response.read())).size == (960, 480)
-        with urllib.request.urlopen(base + "/api/stream.mjpg", timeout=10) as stream:
-            assert stream.headers["Content-Type"] == "multipart/x-mixed-replace; boundary=olafframe"
-            head = stream.read(4096)
-            assert head.startswith(b"--olafframe\r\nContent-Type: image/jpeg") and b"\xff\xd8" in head
-        assert state()["display_fps"] is not None
         assert _post(base + "/api/confirm", {}, driver)[0] == 400  # nothing to confirm yet
         assert _post(base + "/api/correct", {"text": "Go to your right."}, driver)[0] == 200
         first = until(lambda s: s["status"] == "confirm")["readback"]

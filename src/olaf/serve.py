@@ -237,6 +237,8 @@ class Session:
             raise OlafError(f"demos not found at {demos} (start the server with --demos)")
 
         def work() -> None:
+            if self.display is not None:
+                self.display.pause(True)  # the robot is idle meanwhile; leave the cores to the pipeline
             try:
                 folder = self.out.with_name(self.out.stem + "_learned")
                 folder.mkdir(exist_ok=True)
@@ -259,6 +261,9 @@ class Session:
                                  f"in {folder})")
             except Exception as exc:  # shown on the page, not lost in a thread
                 self.pipeline = f"failed: {exc}"
+            finally:
+                if self.display is not None:
+                    self.display.pause(False)
 
         self.pipeline = "running"
         threading.Thread(target=work, daemon=True).start()

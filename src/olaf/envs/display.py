@@ -58,6 +58,7 @@ class Display:
         self._lock = threading.Condition()
         self._new = False
         self._closed = False
+        self._paused = False
         self.frame, self.frame_id, self.fps, self.error = b"", 0, 0.0, ""
         self._ready = threading.Event()
         vis = self.model.vis.global_
@@ -77,6 +78,12 @@ class Display:
                 self.staging[field] = np.array(getattr(self.source, field), copy=True)
             self._eef_staged = np.asarray(env.eef_pos, dtype=np.float64).copy()
             self._new = True
+            self._lock.notify_all()
+
+    def pause(self, paused: bool) -> None:
+        """Stop (or resume) rendering; submitted states wait until resumed."""
+        with self._lock:
+            self._paused = paused
             self._lock.notify_all()
 
     def jpeg(self) -> tuple[bytes, int]:
@@ -143,7 +150,7 @@ class Display:
         try:
             while True:
                 with self._lock:
-                    self._lock.wait_for(lambda: self._new or self._closed)
+                    self._lock.wait_for(lambda: (self._new and not self._paused) or self._closed)
                     if self._closed:
                         return
                     self.data.time = float(self.staging["time"])
