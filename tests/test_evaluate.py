@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -31,12 +32,38 @@ def test_policy_from_another_task_is_refused(can_policy: Path) -> None:
 
 
 def test_rollout_video_is_written(can_policy: Path, tmp_path: Path) -> None:
-    import imageio.v2 as imageio
+    import av
 
     result = evaluate(can_policy, n=1, horizon=12, video_dir=tmp_path / "videos", progress=False)
     assert len(result.videos) == 1 and result.videos[0].endswith(".mp4")
-    frames = imageio.mimread(result.videos[0])
+    with av.open(result.videos[0]) as container:
+        frames = [f.to_ndarray(format="rgb24") for f in container.decode(video=0)]
     assert len(frames) == 12 and frames[0].shape == (252, 252, 3)
+    assert not list((tmp_path / "videos").glob("*.part"))
+
+
+def test_video_written_from_a_thread_after_pyav_use_on_the_main_thread() -> None:
+    """The CI hang of the page pipeline: PyAV caches a reformatter in the main thread's thread-local;
+    a writer that forked ffmpeg (with a pre-exec hook) from another thread freed it in the child
+    and deadlocked there. Writing in-process cannot hang so."""
+    script = """
+import threading, numpy as np, av
+from pathlib import Path
+from olaf.evaluate import _write_video
+frame = av.VideoFrame.from_ndarray(np.zeros((64, 64, 3), np.uint8), format="rgb24")
+frame.reformat(format="yuv420p").to_ndarray(format="rgb24")
+path = Path(__import__("sys").argv[1])
+thread = threading.Thread(target=_write_video, args=(path, [np.zeros((9, 9, 3), np.uint8)] * 5), daemon=True)
+thread.start()
+thread.join(60)
+print("hung" if thread.is_alive() else "ok", path.stat().st_size if path.exists() else 0)
+"""
+    with tempfile.TemporaryDirectory() as folder:
+        result = subprocess.run([sys.executable, "-c", script, str(Path(folder) / "v.mp4")], capture_output=True,
+                                text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    verdict, size = result.stdout.split()
+    assert verdict == "ok" and int(size) > 0  # 27x27 frames (odd sides) padded to even for yuv420p
 
 
 def _olaf(*args: str) -> subprocess.CompletedProcess:

@@ -97,12 +97,30 @@ def rollout(env: TaskEnv, runner: PolicyRunner, seed: int, frames: list[np.ndarr
 
 
 def _write_video(path: Path, frames: list[np.ndarray], fps: int = 20) -> None:
+    """H.264 MP4 of the frames, scaled 3x, encoded in this process with PyAV.
+
+    In-process on purpose: a writer that forks an ffmpeg binary (imageio-ffmpeg runs ``os.setpgrp``
+    in the child) can deadlock when it forks from a thread of a process whose other threads hold
+    FFmpeg objects (the page pipeline thread after a LeRobot export or import hung so in CI).
+    """
     try:
-        import imageio.v2 as imageio
+        import av
     except ImportError:
         raise OlafError("writing videos needs the 'video' extra: pip install 'olaf[video]'") from None
-    imageio.mimwrite(path, [np.repeat(np.repeat(f, 3, 0), 3, 1) for f in frames], fps=fps,
-                     macro_block_size=1)
+    big = [np.repeat(np.repeat(f, 3, 0), 3, 1) for f in frames]
+    height, width = big[0].shape[:2]
+    pad = ((0, height % 2), (0, width % 2), (0, 0))  # yuv420p needs even sides
+    tmp = path.with_name(path.name + ".part")
+    with av.open(str(tmp), "w", format="mp4") as container:
+        stream = container.add_stream("libx264", rate=fps)
+        stream.width, stream.height, stream.pix_fmt = width + width % 2, height + height % 2, "yuv420p"
+        for frame in big:
+            image = np.ascontiguousarray(np.pad(frame, pad, mode="edge") if any(p[1] for p in pad) else frame)
+            for packet in stream.encode(av.VideoFrame.from_ndarray(image, format="rgb24")):
+                container.mux(packet)
+        for packet in stream.encode():
+            container.mux(packet)
+    tmp.replace(path)
 
 
 def _run_seeds(policy: BCPolicy, task: str, seeds: list[int], horizon: int | None, video_dir: str | None,
