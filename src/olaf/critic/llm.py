@@ -154,8 +154,8 @@ class LLMCritic:
     # ----- prompts -----
     def _action_messages(self, query: Query, grip: float | None, structured: bool) -> list[dict[str, str]]:
         shared = self.prompts.shared()
-        output = {"onedim+original": "output_onedim", "onedim": "output_onedim", "llm-gives": "output_llm_gives",
-                  "llm-edits": "output_llm_edits"}[self.proposal.method]
+        output = ("output_onedim" if self.proposal.chooses else
+                  {"llm-gives": "output_llm_gives", "llm-edits": "output_llm_edits"}[self.proposal.method])
         with_feedback = bool(query.correction.strip())
         feedback = self.prompts.render("feedback_instructions", **shared) if with_feedback else ""
         context = self.prompts.render("action_context", **shared, output_instructions=self.prompts.raw(output),

@@ -5,6 +5,11 @@ gripper as -100 (open) / 100 (closed).
 
 - ``onedim+original`` (the paper's method, our default): one-dimensional unit moves (+/- x, y, z,
   yaw), scaled by ``scale`` and *added* to the policy's original action, clipped to [-1, 1].
+- ``onedim+aligned`` (ours): the same candidates and choice, applied so the step moves the corrected
+  way: on the chosen axis the action becomes ``sign * max(scale, sign * original)`` (the
+  original's component is kept where it already moves that way at least ``scale``), the other
+  dimensions stay the policy's. ``onedim+original`` leaves a step that moved the other way faster
+  than ``scale`` still moving the other way, i.e. teaches the mistake it was meant to correct.
 - ``onedim``: the chosen move *replaces* the action.
 - ``llm-gives``: the critic writes a 7-D action.
 - ``llm-edits``: the critic is shown the original action and returns an edited one.
@@ -20,7 +25,7 @@ from olaf.critic.intent import AXIS_INDEX, ONEDIM_MOVES
 from olaf.errors import OlafError
 
 PROMPT_SCALE = 100
-PROPOSALS = ("onedim+original", "onedim", "llm-gives", "llm-edits")
+PROPOSALS = ("onedim+original", "onedim+aligned", "onedim", "llm-gives", "llm-edits")
 DEFAULT_PROPOSAL = "onedim+original"
 DEFAULT_SCALE = 0.2  # the paper's unit move, in action units
 
@@ -57,7 +62,7 @@ class Proposal:
     @property
     def chooses(self) -> bool:
         """True when the critic picks a candidate index (the one-dimensional methods)."""
-        return self.method in ("onedim+original", "onedim")
+        return self.method in ("onedim+original", "onedim+aligned", "onedim")
 
     def move(self, index: int, grip: float) -> np.ndarray:
         axis, sign = ONEDIM_MOVES[index]
@@ -91,8 +96,14 @@ class Proposal:
             if index is None or grip is None:
                 raise ValueError(f"{self.method} needs a candidate index and a grip value")
             move = self.move(index, grip)
-            action = original.copy() if self.method == "onedim+original" else np.zeros(7)
-            action[:6] += move[:6]
+            if self.method == "onedim+aligned":
+                axis, sign = ONEDIM_MOVES[index]
+                action = original.copy()
+                i = AXIS_INDEX[axis]
+                action[i] = sign * max(self.scale, sign * float(original[i]))
+            else:
+                action = original.copy() if self.method == "onedim+original" else np.zeros(7)
+                action[:6] += move[:6]
             action[6] = grip
         else:
             if action_ints is None or len(action_ints) != 7:
