@@ -29,7 +29,7 @@ import numpy as np
 
 from olaf.critic.intent import AXIS_INDEX, ONEDIM_MOVES
 from olaf.data.hdf5 import open_dataset
-from olaf.data.interactions import IntvLabel, RelabelStatus, dataset_k
+from olaf.data.interactions import IntvLabel, RelabelStatus
 
 DIMS = ("x", "y", "z", "roll", "pitch", "yaw")
 ROBOT, PRE = int(IntvLabel.ROBOT), int(IntvLabel.PRE_INTERVENTION)
@@ -113,11 +113,12 @@ def window_placement(path: Path, k: int) -> dict[str, float]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("folders", nargs="+", type=Path)
-    parser.add_argument("--k", type=int, default=None, help="the window (default: each dataset's K)")
+    parser.add_argument("--k", default="15,30,45", help="windows to place in the mistakes (default 15,30,45)")
     args = parser.parse_args(argv)
     stats: dict[str, dict[str, list[np.ndarray]]] = defaultdict(lambda: defaultdict(list))
     relabels: dict[tuple[str, str], list[dict]] = defaultdict(list)
-    windows: dict[tuple[str, str], list[dict]] = defaultdict(list)
+    windows: dict[tuple[str, str, int], list[dict]] = defaultdict(list)
+    ks = [int(k) for k in args.k.split(",")]
     for folder in args.folders:
         if not folder.is_dir():
             print(f"mechanism: {folder}: no such experiment folder", file=sys.stderr)
@@ -132,11 +133,10 @@ def main(argv: list[str] | None = None) -> int:
                 if "__relabel_" in data.stem:
                     relabels[(task, data.stem.split("__relabel_")[1] + f" ({kind})")].append(wrong_sign(data))
                     continue
-                with open_dataset(data) as f:
-                    k = args.k or dataset_k(f)
                 stats[task][f"robot ({kind})"].append(mean_abs([data], "robot"))
                 stats[task][f"windows ({kind})"].append(mean_abs([data], "windows"))
-                windows[(task, kind)].append(window_placement(data, k))
+                for k in ks:
+                    windows[(task, kind, k)].append(window_placement(data, k))
     print("## Mean |action| per dimension (mean over seeds)\n")
     print("| task | steps | " + " | ".join(DIMS) + " | mean x,y,z |")
     print("|---|---|" + "---|" * (len(DIMS) + 1))
@@ -153,17 +153,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"| {task} | {name} | {mean['steps']:.0f} | {mean['orig_wrong_chosen']:.1%} | {mean['wrong_chosen']:.1%} "
               f"| {mean['wrong_meant']:.1%} | {mean['grip_n']:.0f} | {mean['grip_wrong']:.1%} |")
     print("\n## Where the K window falls (per stop, mean over seeds)\n")
-    print("| task | data | stops | delay onset->stop (mean, min-max) | mistake steps before the window | "
+    print("| task | data | K | stops | delay onset->stop (mean, min-max) | mistake steps before the window | "
           "inside it | window steps before the onset |")
-    print("|---|---|---|---|---|---|---|")
-    for (task, kind), rows in sorted(windows.items()):
+    print("|---|---|---|---|---|---|---|---|")
+    for (task, kind, k), rows in sorted(windows.items()):
         rows = [r for r in rows if r["stops"]]
         if not rows:
             continue
         mean = {key: float(np.mean([r[key] for r in rows])) for key in rows[0]}
-        print(f"| {task} | {kind} | {mean['stops']:.0f} | {mean['delay_mean']:.1f} ({min(r['delay_min'] for r in rows)}"
-              f"-{max(r['delay_max'] for r in rows)}) | {mean['before_window']:.1f} | {mean['inside_window']:.1f} "
-              f"| {mean['window_before_onset']:.1f} |")
+        low, high = min(r["delay_min"] for r in rows), max(r["delay_max"] for r in rows)
+        print(f"| {task} | {kind} | {k} | {mean['stops']:.0f} | {mean['delay_mean']:.1f} ({low}-{high}) "
+              f"| {mean['before_window']:.1f} | {mean['inside_window']:.1f} | {mean['window_before_onset']:.1f} |")
     return 0
 
 
