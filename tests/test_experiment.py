@@ -66,6 +66,40 @@ def test_a_failed_stage_holds_back_only_what_needs_it(tmp_path: Path) -> None:
     assert ran == ["bad", "fine", "needs-fine"]
 
 
+def test_a_worker_job_shows_its_own_progress_line(tmp_path: Path) -> None:
+    """A job in a worker runs its progress bars into its log; its latest bar line is what the parent
+    shows under the jobs bar, while it runs."""
+    from tqdm import tqdm
+
+    from olaf.experiments import executors
+    from olaf.experiments.plan import Stage
+
+    job = Stage("pretrain", "can", 3, "pretrain")
+    status = tmp_path / f"{executors.status_name(job.label)}.status"
+    seen: list[str] = []
+
+    def fake(config: dict, out: str, job: Stage, progress: bool, rollouts) -> dict:
+        assert progress  # a worker's bars run (into its stream), whatever the parent passed
+        for _ in tqdm(range(4), desc="train epochs", disable=not progress, mininterval=0):
+            time.sleep(executors.STATUS_INTERVAL + 0.05)
+            seen.append(status.read_text())
+        print("a warning the job printed", file=sys.stderr)
+        return {"stage": job.label}
+
+    stderr = sys.stderr
+    assert executors._guarded(fake, {}, str(tmp_path), job, False, None, str(tmp_path)) == {"stage": job.label}
+    assert sys.stderr is stderr and not status.exists()  # restored; the status goes with the job
+    assert seen[0].startswith("train epochs:") and "1/4" in seen[1] and "3/4" in seen[-1], seen
+    log = (tmp_path / f"{executors.status_name(job.label)}.log").read_text()
+    assert "4/4" in log and "a warning the job printed" in log  # nothing the job wrote is lost
+
+    scheduler = executors._Scheduler([], 2, progress=True)
+    status.write_text("eval can: 12/50")
+    scheduler.show([job], tmp_path)
+    assert scheduler.lines[0].desc == "  pretrain can/seed3/pretrain: eval can: 12/50"
+    scheduler.finish()
+
+
 def test_config_errors_name_the_problem(tmp_path: Path) -> None:
     with pytest.raises(OlafError, match="not a preset"):
         load_config(str(tmp_path / "missing.json"))

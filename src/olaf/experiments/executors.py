@@ -10,9 +10,15 @@ tasks. On a multi-node cluster the results folder must be on storage every node 
 
 from __future__ import annotations
 
+import io
 import multiprocessing as mp
+import os
+import re
+import sys
+import time
 import traceback
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from tqdm import tqdm
@@ -26,20 +32,75 @@ EXECUTORS = Registry("executor", {"local": "olaf.experiments.executors:LocalExec
 RAY_EVAL_CHUNKS = 4  # Ray tasks per evaluation
 
 
+STATUS_INTERVAL = 0.5  # seconds between a worker's status-file updates
+
+
+def status_name(label: str) -> str:
+    """A job's status / log file name, from its label ("can/seed0/pretrain" -> "can-seed0-pretrain")."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", label).strip("-")
+
+
+class _StatusStream(io.TextIOBase):
+    """A worker's stderr: everything goes to the job's log file, and the latest progress-bar line
+    (text after the last carriage return or newline) to its status file, which the parent shows."""
+
+    def __init__(self, log: Path, status: Path) -> None:
+        self.log = open(log, "a", encoding="utf-8")  # noqa: SIM115 - closed by close()
+        self.status = status
+        self.line = ""
+        self.written = 0.0
+
+    def write(self, text: str) -> int:
+        self.log.write(text)
+        parts = [p.strip() for p in re.split(r"[\r\n]", text) if p.strip()]
+        if parts:
+            self.line = parts[-1]
+            now = time.monotonic()
+            if now - self.written >= STATUS_INTERVAL:
+                self.written = now
+                tmp = self.status.with_name(self.status.name + ".tmp")
+                tmp.write_text(self.line, encoding="utf-8")
+                os.replace(tmp, self.status)
+        return len(text)
+
+    def flush(self) -> None:
+        if not self.log.closed:
+            self.log.flush()
+
+    def isatty(self) -> bool:
+        return False
+
+    def close(self) -> None:
+        self.log.close()
+        self.status.unlink(missing_ok=True)
+        super().close()
+
+
 def _guarded(fn: Callable[..., dict[str, Any]], config: dict[str, Any], out: str, job: Any, progress: bool,
-             setup: Callable[[], Rollouts] | None = None) -> dict[str, Any]:
+             setup: Callable[[], Rollouts] | None = None, status_dir: str | None = None) -> dict[str, Any]:
     """Run a job as ``fn(config, out, job, progress, rollouts)``, rollouts from ``setup`` (default: in
-    this process); an error comes back as a result (with its message), not as a dead pool."""
+    this process); an error comes back as a result (with its message), not as a dead pool. With
+    ``status_dir`` (a worker process) its progress bars run and write, with the rest of its stderr,
+    to ``<status_dir>/<job>.log``, their latest line to ``<job>.status`` for the parent to show."""
     import torch
 
     torch.set_num_threads(1)
     rollouts = setup() if setup is not None else Rollouts()
+    stream, stderr = None, sys.stderr
+    if status_dir is not None:
+        name = status_name(job.label)
+        stream = _StatusStream(Path(status_dir) / f"{name}.log", Path(status_dir) / f"{name}.status")
+        sys.stderr, progress = stream, True
     try:
         return fn(config, out, job, progress, rollouts)
     except KeyboardInterrupt:
         raise
     except Exception as exc:  # noqa: BLE001 - reported with the job's name after the phase
         return {"stage": job.label, "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}
+    finally:
+        if stream is not None:
+            sys.stderr = stderr
+            stream.close()
 
 
 def _line(result: dict[str, Any]) -> str:
@@ -70,6 +131,24 @@ class _Scheduler:
         self.failed: set[str] = set()
         self.failures: list[dict[str, Any]] = []
         self.bar = tqdm(total=len(jobs), desc="jobs", unit="job", disable=not progress)
+        self.lines: list[tqdm] = []  # one status line per running job, under the jobs bar
+
+    def show(self, running: list[Any], status_dir: Path) -> None:
+        """Each running job's own progress (its latest bar line, from its status file)."""
+        if not self.progress:
+            return
+        while len(self.lines) < len(running):
+            self.lines.append(tqdm(total=0, position=len(self.lines) + 1, bar_format="{desc}", leave=False))
+        for i, bar in enumerate(self.lines):
+            text = ""
+            if i < len(running):
+                path = status_dir / f"{status_name(running[i].label)}.status"
+                try:
+                    text = path.read_text(encoding="utf-8")
+                except OSError:
+                    text = ""
+                text = f"  {running[i].label}: {text or 'starting'}"
+            bar.set_description_str(text[:160], refresh=True)
 
     def ready(self, running: int) -> list:
         """Jobs that may start now (removed from the waiting list)."""
@@ -97,6 +176,8 @@ class _Scheduler:
         self.bar.update(1)
 
     def finish(self) -> None:
+        for bar in self.lines:
+            bar.close()
         self.bar.close()
         if self.jobs:  # unreachable with a plan's dependencies; says so rather than hanging
             raise OlafError(f"{len(self.jobs)} job(s) wait on stages outside the plan: {self.jobs[0].deps}")
@@ -135,13 +216,18 @@ class LocalExecutor:
             return
         pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("spawn"))
         running: dict[Any, Any] = {}
+        status_dir = Path(out) / "logs"  # each job's stderr and progress line, shown under the jobs bar
+        if progress:
+            status_dir.mkdir(parents=True, exist_ok=True)
         try:
             while True:
                 for job in scheduler.ready(len(running)):
-                    running[pool.submit(_guarded, fn, config, out, job, False)] = job
+                    running[pool.submit(_guarded, fn, config, out, job, False, None,
+                                        str(status_dir) if progress else None)] = job
                 if not running:
                     break
-                finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                finished, _ = wait(running, timeout=1.0, return_when=FIRST_COMPLETED)
+                scheduler.show(list(running.values()), status_dir)
                 for future in finished:
                     job = running.pop(future)
                     try:
