@@ -117,6 +117,8 @@ def test_config_errors_name_the_problem(tmp_path: Path) -> None:
         load_config("tiny", {"methods": [{"name": "A"}, {"name": "a"}]})
     with pytest.raises(OlafError, match="unknown weighting scheme 'sirus'"):
         load_config("tiny", {"methods": [{"name": "A", "scheme": "sirus"}]})
+    with pytest.raises(OlafError, match="reasons.k must be a non-empty line"):
+        load_config("tiny", {"reasons": {"k": " "}})
 
 
 @pytest.fixture(scope="module")
@@ -168,6 +170,14 @@ def test_rerun_skips_finished_jobs_and_refuses_another_config(tiny_run: tuple[Pa
     assert f"over {len(runs)} run(s)" in (out / "results.md").read_text()
     with pytest.raises(OlafError, match="different experiment.*interactions"):
         run_experiment(load_config("tiny", {"interactions": 4}), out, progress=False)
+    # a folder written before a config key existed (here: reasons) resumes; the key at its default
+    saved = json.loads((out / "config.json").read_text())
+    del saved["reasons"]
+    (out / "config.json").write_text(json.dumps(saved))
+    run_experiment(load_config("tiny"), out, workers=1, progress=False)
+    # reasons given are a difference, and they are printed with the tables
+    with pytest.raises(OlafError, match=r"different experiment \(keys \['reasons'\]"):
+        run_experiment(load_config("tiny", {"reasons": {"k": "the paper's"}}), out, progress=False)
 
 
 def _olaf(*args: str) -> list[str]:
@@ -257,7 +267,7 @@ def test_validation_chooses_the_checkpoint_and_shared_test_rollouts_score_it(tmp
     from olaf.seeds import EVAL_SEED_BASE, VALIDATION_SEED_BASE
 
     retrain = {"epochs": 2, "steps_per_epoch": 5, "eval_every": 1, "eval_n": 2, "select": "validation", "test_n": 3}
-    config = load_config("tiny", {"retrain": retrain})
+    config = load_config("tiny", {"retrain": retrain, "reasons": {"retrain.select": "no test rollout chooses"}})
     results = run_experiment(config, tmp_path / "v", workers=2, progress=False)
     assert not results["missing"]
     for cell in results["cells"]:
@@ -269,5 +279,6 @@ def test_validation_chooses_the_checkpoint_and_shared_test_rollouts_score_it(tmp
     assert paired["seeds"] == 1 and paired["rollouts"] == 3 and paired["low"] <= paired["mean"] <= paired["high"]
     table = (tmp_path / "v" / "results.md").read_text()
     assert "95% bootstrap interval" in table and "checkpoint chosen on validation rollouts" in table
+    assert "- `retrain.select`: no test rollout chooses" in table
     with pytest.raises(OlafError, match="test_n"):
         load_config("tiny", {"retrain": {**retrain, "test_n": 0}})

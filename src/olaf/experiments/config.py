@@ -105,6 +105,8 @@ class ExperimentConfig:
     rounds: int = 1  # >1: collect again with each method's updated policy
     pretrain_eval_n: int = 50
     retrain: RetrainSpec = field(default_factory=RetrainSpec)
+    # why each frozen setting is what it is (setting -> one line): the paper's rule or a measurement
+    reasons: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.tasks:
@@ -124,6 +126,9 @@ class ExperimentConfig:
         slugs = [m.slug for m in self.methods]
         if len(set(slugs)) != len(slugs):
             raise ValueError(f"method names must be distinct, got {[m.name for m in self.methods]}")
+        for key, why in self.reasons.items():
+            if not isinstance(why, str) or not why.strip():
+                raise ValueError(f"reasons.{key} must be a non-empty line saying why, got {why!r}")
         for name in ("interactions", "k", "rounds", "pretrain_eval_n"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")

@@ -76,6 +76,8 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
     lines = [f"# {config.name}", ""]
     if config.description:
         lines += [config.description, ""]
+    if config.reasons:
+        lines += ["Frozen settings and why:", ""] + [f"- `{key}`: {why}" for key, why in config.reasons.items()] + [""]
     retrain = config.retrain
     if retrain.select == "validation":
         protocol = (f"Success rate on {retrain.test_n} test rollouts (seeds shared by every method) of the checkpoint "

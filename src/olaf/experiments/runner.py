@@ -29,6 +29,10 @@ def save_config(config: ExperimentConfig, layout: Layout) -> None:
     current = json.loads(json.dumps(config.to_dict()))  # as JSON reads it back (tuples become lists)
     if path.exists():
         saved = json.loads(path.read_text())
+        try:  # through the config class: a key added since (at its default) is no difference
+            saved = json.loads(json.dumps(ExperimentConfig.from_dict(saved).to_dict()))
+        except (ValueError, TypeError, OlafError):
+            pass  # not a config this version reads: compared as it is, so the keys that differ are named
         if saved != current:
             changed = sorted(k for k in set(saved) | set(current) if saved.get(k) != current.get(k))
             raise OlafError(f"{path} holds a different experiment (keys {changed} differ); use another --out "
