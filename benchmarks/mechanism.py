@@ -110,6 +110,20 @@ def window_placement(path: Path, k: int) -> dict[str, float]:
             "window_before_onset": np.maximum(k - d, 0).mean()}
 
 
+def intents(path: Path) -> tuple[dict[str, int], dict[str, int]]:
+    """How often each mistake is detected, and each motion meant, over the stops."""
+    mistakes: dict[str, int] = defaultdict(int)
+    motions: dict[str, int] = defaultdict(int)
+    for ep in _episodes(path):
+        for raw in ep["corrections"]["intent"][()]:
+            intent = json.loads(raw)
+            mistakes[intent.get("mistake") or "?"] += 1
+            motion = intent.get("motion")
+            grip = f", {intent['gripper']}" if intent.get("gripper") else ""
+            motions[(f"{'+' if motion['sign'] > 0 else '-'}{motion['axis']}" if motion else "none") + grip] += 1
+    return mistakes, motions
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("folders", nargs="+", type=Path)
@@ -118,6 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     stats: dict[str, dict[str, list[np.ndarray]]] = defaultdict(lambda: defaultdict(list))
     relabels: dict[tuple[str, str], list[dict]] = defaultdict(list)
     windows: dict[tuple[str, str, int], list[dict]] = defaultdict(list)
+    said: dict[str, list[dict[str, int]]] = defaultdict(lambda: [defaultdict(int), defaultdict(int)])
     ks = [int(k) for k in args.k.split(",")]
     for folder in args.folders:
         if not folder.is_dir():
@@ -137,6 +152,10 @@ def main(argv: list[str] | None = None) -> int:
                 stats[task][f"windows ({kind})"].append(mean_abs([data], "windows"))
                 for k in ks:
                     windows[(task, kind, k)].append(window_placement(data, k))
+                if kind == "interact_long":
+                    for total, counts in zip(said[task], intents(data), strict=True):
+                        for key, n in counts.items():
+                            total[key] += n
     print("## Mean |action| per dimension (mean over seeds)\n")
     print("| task | steps | " + " | ".join(DIMS) + " | mean x,y,z |")
     print("|---|---|" + "---|" * (len(DIMS) + 1))
@@ -164,6 +183,12 @@ def main(argv: list[str] | None = None) -> int:
         low, high = min(r["delay_min"] for r in rows), max(r["delay_max"] for r in rows)
         print(f"| {task} | {kind} | {k} | {mean['stops']:.0f} | {mean['delay_mean']:.1f} ({low}-{high}) "
               f"| {mean['before_window']:.1f} | {mean['inside_window']:.1f} | {mean['window_before_onset']:.1f} |")
+    print("\n## What the simulated user meant at the stops (long feedback, all seeds)\n")
+    for task, (mistakes, motions) in said.items():
+        n = sum(mistakes.values())
+        print(f"- {task}, {n} stops. Mistakes: " + ", ".join(f"{k} {v}" for k, v in sorted(
+            mistakes.items(), key=lambda kv: -kv[1])) + ". Meant: " + ", ".join(
+            f"{k} {v}" for k, v in sorted(motions.items(), key=lambda kv: -kv[1])) + ".")
     return 0
 
 
