@@ -39,7 +39,7 @@ def test_rollout_video_is_written(can_policy: Path, tmp_path: Path) -> None:
     with av.open(result.videos[0]) as container:
         frames = [f.to_ndarray(format="rgb24") for f in container.decode(video=0)]
     assert len(frames) == 12 and frames[0].shape == (252, 252, 3)
-    assert not list((tmp_path / "videos").glob("*.part"))
+    assert not list((tmp_path / "videos").glob("*.tmp"))  # written atomically
 
 
 def test_video_written_from_a_thread_after_pyav_use_on_the_main_thread() -> None:

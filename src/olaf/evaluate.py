@@ -16,6 +16,7 @@ from tqdm import tqdm
 from olaf.envs import make_env
 from olaf.envs.base import EnvConfig, TaskEnv
 from olaf.errors import OlafError
+from olaf.files import atomic_write
 from olaf.policies.base import BCPolicy, is_image_key
 from olaf.policies.checkpoint import PolicyInfo, load_policy
 from olaf.policies.runner import PolicyRunner
@@ -110,17 +111,15 @@ def _write_video(path: Path, frames: list[np.ndarray], fps: int = 20) -> None:
     big = [np.repeat(np.repeat(f, 3, 0), 3, 1) for f in frames]
     height, width = big[0].shape[:2]
     pad = ((0, height % 2), (0, width % 2), (0, 0))  # yuv420p needs even sides
-    tmp = path.with_name(path.name + ".part")
-    with av.open(str(tmp), "w", format="mp4") as container:
+    with atomic_write(path) as tmp, av.open(str(tmp), "w", format="mp4") as container:
         stream = container.add_stream("libx264", rate=fps)
         stream.width, stream.height, stream.pix_fmt = width + width % 2, height + height % 2, "yuv420p"
         for frame in big:
-            image = np.ascontiguousarray(np.pad(frame, pad, mode="edge") if any(p[1] for p in pad) else frame)
+            image = np.ascontiguousarray(np.pad(frame, pad, mode="edge"))
             for packet in stream.encode(av.VideoFrame.from_ndarray(image, format="rgb24")):
                 container.mux(packet)
         for packet in stream.encode():
             container.mux(packet)
-    tmp.replace(path)
 
 
 def _run_seeds(policy: BCPolicy, task: str, seeds: list[int], horizon: int | None, video_dir: str | None,

@@ -95,15 +95,13 @@ class Proposal:
         if self.chooses:
             if index is None or grip is None:
                 raise ValueError(f"{self.method} needs a candidate index and a grip value")
-            move = self.move(index, grip)
+            axis, sign = ONEDIM_MOVES[index]
+            i = AXIS_INDEX[axis]
+            action = np.zeros(7) if self.method == "onedim" else original.copy()
             if self.method == "onedim+aligned":
-                axis, sign = ONEDIM_MOVES[index]
-                action = original.copy()
-                i = AXIS_INDEX[axis]
                 action[i] = sign * max(self.scale, sign * float(original[i]))
             else:
-                action = original.copy() if self.method == "onedim+original" else np.zeros(7)
-                action[:6] += move[:6]
+                action[i] += sign * self.scale
             action[6] = grip
         else:
             if action_ints is None or len(action_ints) != 7:

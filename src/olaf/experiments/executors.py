@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import io
 import multiprocessing as mp
-import os
 import re
 import sys
 import time
@@ -25,6 +24,7 @@ from tqdm import tqdm
 
 from olaf.errors import OlafError
 from olaf.evaluate import Rollouts
+from olaf.files import atomic_write
 from olaf.registry import Registry
 
 EXECUTORS = Registry("executor", {"local": "olaf.experiments.executors:LocalExecutor",
@@ -47,20 +47,16 @@ class _StatusStream(io.TextIOBase):
     def __init__(self, log: Path, status: Path) -> None:
         self.log = open(log, "a", encoding="utf-8")  # noqa: SIM115 - closed by close()
         self.status = status
-        self.line = ""
         self.written = 0.0
 
     def write(self, text: str) -> int:
         self.log.write(text)
         parts = [p.strip() for p in re.split(r"[\r\n]", text) if p.strip()]
-        if parts:
-            self.line = parts[-1]
-            now = time.monotonic()
-            if now - self.written >= STATUS_INTERVAL:
-                self.written = now
-                tmp = self.status.with_name(self.status.name + ".tmp")
-                tmp.write_text(self.line, encoding="utf-8")
-                os.replace(tmp, self.status)
+        now = time.monotonic()
+        if parts and now - self.written >= STATUS_INTERVAL:
+            self.written = now
+            with atomic_write(self.status) as tmp:
+                tmp.write_text(parts[-1], encoding="utf-8")
         return len(text)
 
     def flush(self) -> None:
