@@ -119,6 +119,12 @@ def test_config_errors_name_the_problem(tmp_path: Path) -> None:
         load_config("tiny", {"methods": [{"name": "A", "scheme": "sirus"}]})
     with pytest.raises(OlafError, match="reasons.k must be a non-empty line"):
         load_config("tiny", {"reasons": {"k": " "}})
+    with pytest.raises(OlafError, match="user: unknown SimulatedUserConfig keys.*'refrence'"):
+        load_config("tiny", {"user": {"refrence": "teacher"}})
+    with pytest.raises(OlafError, match="user: reference must be one of"):
+        load_config("tiny", {"user": {"reference": "oracle"}})
+    with pytest.raises(OlafError, match="user: feedback is set per method"):
+        load_config("tiny", {"user": {"feedback": "short"}})
 
 
 @pytest.fixture(scope="module")

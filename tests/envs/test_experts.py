@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from olaf.collect import run_expert_episode
@@ -42,3 +43,65 @@ def test_expert_config_rejects_bad_values() -> None:
         ExpertConfig(noise=2.0)
     with pytest.raises(ValueError, match="jitter"):
         ExpertConfig(jitter=-0.1)
+
+
+def _teacher_at_grasp_height(env):
+    """Drive Can's teacher from reset until it starts closing around the can (the gripper open)."""
+    teacher = make_expert(env, reference="teacher")
+    env.reset(seed=3)
+    for _ in range(200):
+        action = teacher.act()
+        if teacher.phase == "close":
+            return teacher
+        env.step(action)
+    raise AssertionError("the teacher never reached the can")
+
+
+def test_teacher_drives_can_from_reset() -> None:
+    env = make_env("can")
+    episode = run_expert_episode(env, make_expert(env, reference="teacher"), seed=0)
+    assert episode.attrs["success"]
+    env.close()
+
+
+def test_teacher_labels_a_state_the_same_whatever_came_before_and_the_plan_does_not() -> None:
+    env = make_env("can")
+    teacher = _teacher_at_grasp_height(env)
+    state = env.get_state()
+    fresh = make_expert(env, reference="teacher").act()
+    assert np.array_equal(teacher.act(), fresh)  # history-free: the same action as a new teacher's
+    assert fresh[6] > 0 and np.linalg.norm(fresh[:3]) < 0.5  # open gripper around the can: close it
+    # The plan expert at the same state after a "failed" close (its lift phase, as after 8 steps
+    # of closing) heads up to its carry height instead: the label depends on its own history.
+    plan = make_expert(env)
+    plan.goto("lift")
+    plan.sync()
+    env.set_state(state)
+    assert plan.act()[2] > 0.5
+    env.close()
+
+
+def test_teacher_comes_straight_down_over_the_can_but_not_beside_it() -> None:
+    env = make_env("can")
+    teacher = _teacher_at_grasp_height(env)
+    assert teacher.phase == "close"
+    # 4 cm above the can, centred: it comes down (no detour up through a hover point)
+    can = env.can_pos
+    teacher.env._obs["robot0_eef_pos"] = can + np.array([0.0, 0.0, 0.04])
+    assert teacher.act()[2] < -0.3 and teacher.phase == "descend"
+    # 3 cm beside the can and low: it rises toward the funnel above the can while moving over it
+    teacher.env._obs["robot0_eef_pos"] = can + np.array([0.03, 0.0, 0.01])
+    action = teacher.act()
+    assert action[0] < -0.3 and action[2] > 0.0
+    env.close()
+
+
+def test_a_task_without_a_teacher_says_so() -> None:
+    from olaf.errors import OlafError
+
+    env = make_env("square")
+    with pytest.raises(OlafError, match="no Markov teacher"):
+        make_expert(env, reference="teacher")
+    with pytest.raises(OlafError, match="unknown reference"):
+        make_expert(env, reference="oracle")
+    env.close()

@@ -39,6 +39,16 @@ def test_no_stop_for_an_expert_that_succeeds(task: str) -> None:
     env.close()
 
 
+def test_no_stop_for_the_teacher_under_a_teacher_referenced_user() -> None:
+    env = make_env("can")
+    actor = ExpertActor(make_expert(env, reference="teacher"))
+    user = SimulatedUser(SimulatedUserConfig(feedback="long", reference="teacher"))
+    for seed in range(3):
+        episode = run_interaction_episode(env, actor, user, seed=seed)
+        assert episode.attrs["success"] and episode.attrs["stops"] == 0, episode.tables["corrections"]["text"]
+    env.close()
+
+
 class DriftingExpert(ExpertActor):
     """The expert, but from step 15 it also drifts hard to the robot's right (-y)."""
 
@@ -54,10 +64,10 @@ class DriftingExpert(ExpertActor):
         self.t = 0
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_drift_is_stopped_within_the_reaction_delay_and_named(seed: int) -> None:
+@pytest.mark.parametrize(("seed", "reference"), [(0, "plan"), (1, "plan"), (2, "plan"), (0, "teacher")])
+def test_drift_is_stopped_within_the_reaction_delay_and_named(seed: int, reference: str) -> None:
     env = make_env("can")
-    config = SimulatedUserConfig(feedback="long", delay_steps=(20, 40))
+    config = SimulatedUserConfig(feedback="long", delay_steps=(20, 40), reference=reference)
     episode = run_interaction_episode(env, DriftingExpert(make_expert(env)), SimulatedUser(config), seed=seed)
     table = episode.tables["corrections"]
     assert len(table["step"]) == 1, "the user should stop the drifting robot once"
@@ -120,6 +130,8 @@ def test_user_config_rejects_bad_values() -> None:
         SimulatedUserConfig(feedback="medium")
     with pytest.raises(ValueError, match="delay_steps"):
         SimulatedUserConfig(delay_steps=(40, 20))
+    with pytest.raises(ValueError, match="reference must be one of"):
+        SimulatedUserConfig(reference="expert")
 
 
 def test_vague_and_wrong_corrections_at_set_rates() -> None:

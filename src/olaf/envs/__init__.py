@@ -30,6 +30,15 @@ EXPERTS = Registry(
     },
 )
 
+# Markov teachers: the same waypoints as the task's expert, chosen from the state alone, so that
+# they label any robot state consistently (the simulated user's ``reference="teacher"``)
+TEACHERS = Registry(
+    "teacher",
+    {
+        "can": "olaf.envs.can:CanTeacher",
+    },
+)
+
 
 def make_env(task: str | EnvConfig, **overrides: Any) -> TaskEnv:
     """Build a task environment from its name (with EnvConfig overrides) or a full config."""
@@ -57,5 +66,16 @@ def pretrain_defaults(task: str, **overrides: Any) -> PretrainDefaults:
     return replace(TASKS.load(task).pretrain, **overrides)
 
 
-def make_expert(env: TaskEnv, config: ExpertConfig | None = None, seed: int = 0) -> ScriptedExpert:
-    return EXPERTS.load(env.name)(env, config, seed=seed)
+def make_expert(env: TaskEnv, config: ExpertConfig | None = None, seed: int = 0,
+                reference: str = "plan") -> ScriptedExpert:
+    """The task's scripted expert (``plan``: its state machine) or its Markov teacher (``teacher``)."""
+    from olaf.errors import OlafError
+
+    if reference == "plan":
+        return EXPERTS.load(env.name)(env, config, seed=seed)
+    if reference != "teacher":
+        raise OlafError(f"unknown reference {reference!r}; known: plan, teacher")
+    if env.name not in TEACHERS:
+        raise OlafError(f"task {env.name!r} has no Markov teacher yet (tasks with one: {', '.join(TEACHERS)}); "
+                        "use reference 'plan'")
+    return TEACHERS.load(env.name)(env, config, seed=seed)

@@ -153,3 +153,65 @@ class CanExpert(ScriptedExpert):
 
 
 
+
+class CanTeacher(CanExpert):
+    """The same waypoints as :class:`CanExpert`, chosen from the state alone (a Markov teacher).
+
+    The plan expert is a state machine: its action depends on the phase its own history put it
+    in (a descent that timed out, eight steps of closing, ten of lifting before it notices the
+    grasp failed), so along the robot's trajectory it labels the same state differently and,
+    from off-plan states, mostly "up", back toward its hover point. This teacher reads the phase
+    off the scene at every step (holding or not, where the gripper is relative to the can and
+    the target, how open it is) and servos straight toward the next waypoint that makes sense
+    from there: over the can it comes down at once, beside it low it rises only as much as the
+    funnel above the can asks. It is what a labeler of arbitrary robot states should be; it
+    keeps the phase names, so the simulated user and its detector read it as they read the plan.
+    """
+
+    hover = 0.08  # metres above the can's centre where a far gripper travels
+    funnel = 0.035  # horizontal distance (m) over which the height falls from hover to grasp height
+    grasp_height = 0.005
+    aligned = 0.012  # horizontal error (m) within which the gripper may close
+    low = 0.02  # height above the can's centre (m) within which the gripper may close
+    closed_empty = 0.01  # finger gap (m) below which a closed gripper holds nothing
+    drop_height = 0.12  # metres above the target where the can is let go
+    near_target = 0.06  # horizontal distance (m) from the target within which a held can is lowered
+
+    def sync(self) -> None:
+        """Nothing to do: the phase is read off the state at every step."""
+
+    def policy(self) -> np.ndarray:
+        env: PickPlaceCan = self.env  # type: ignore[assignment]
+        can, target, eef = env.can_pos, env.target_pos, env.eef_pos
+        yaw = self.nearest_yaw(0.0, symmetry=4)
+        to_target = float(np.linalg.norm((eef - target)[:2]))
+        drop = np.array([target[0], target[1], target[2] + self.drop_height])
+        if env.holding():
+            if to_target < 0.02 and eef[2] < drop[2] + 0.03:
+                return self._phase("release", self.servo(eef, yaw, OPEN, jitter=False))
+            if to_target < self.near_target:  # over the quadrant: down to the drop point, centring on the way
+                return self._phase("lower", self.servo(drop, yaw, CLOSE, max_speed=0.7))
+            if can[2] < env.env.bin1_pos[2] + 0.12:  # still in the first bin: straight up, clear of its walls
+                return self._phase("lift", self.servo([eef[0], eef[1], self.carry_height], yaw, CLOSE, jitter=False))
+            return self._phase("carry", self.servo([target[0], target[1], self.carry_height], yaw, CLOSE))
+        if float(np.linalg.norm((can - target)[:2])) < self.near_target + 0.02 and can[2] < drop[2]:
+            # let go over (or in) its quadrant: rise out of the way, as the plan's retreat does
+            return self._phase("retreat", self.servo([target[0], target[1], self.carry_height + 0.05], yaw, OPEN))
+        offset = float(np.linalg.norm((eef - can)[:2]))
+        height = eef[2] - can[2]
+        if offset < self.aligned and height < self.low:
+            if env.gripper_opening < self.closed_empty:
+                # closed on nothing: open where it is, then close again
+                return self._phase("descend", self.servo(can + [0, 0, self.grasp_height], yaw, OPEN, jitter=False))
+            return self._phase("close", self.servo(can + [0, 0, self.grasp_height], yaw, CLOSE, jitter=False))
+        share = float(np.clip((offset - self.aligned) / self.funnel, 0.0, 1.0))
+        if self.yaw_error(yaw) > 0.15:
+            share = max(share, 0.5)  # turn before going all the way down
+        goal = np.array([can[0], can[1], can[2] + self.grasp_height + share * (self.hover - self.grasp_height)])
+        phase = "approach" if share > 0.5 else "descend"
+        return self._phase(phase, self.servo(goal, yaw, OPEN, max_speed=1.0 if share > 0.5 else 0.6))
+
+    def _phase(self, phase: str, action: np.ndarray) -> np.ndarray:
+        if phase != self.phase:
+            self.phase, self.phase_steps = phase, 0
+        return action

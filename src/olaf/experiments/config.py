@@ -104,6 +104,8 @@ class ExperimentConfig:
     k: int = DEFAULT_K
     rounds: int = 1  # >1: collect again with each method's updated policy
     pretrain_eval_n: int = 50
+    # the simulated user's settings beside feedback and intervene (olaf.users.simulated.SimulatedUserConfig)
+    user: dict[str, Any] = field(default_factory=dict)
     retrain: RetrainSpec = field(default_factory=RetrainSpec)
     # why each frozen setting is what it is (setting -> one line): the paper's rule or a measurement
     reasons: dict[str, str] = field(default_factory=dict)
@@ -126,6 +128,16 @@ class ExperimentConfig:
         slugs = [m.slug for m in self.methods]
         if len(set(slugs)) != len(slugs):
             raise ValueError(f"method names must be distinct, got {[m.name for m in self.methods]}")
+        if self.user:
+            from olaf.users.simulated import SimulatedUserConfig
+
+            fixed = {"feedback", "intervene"} & set(self.user)
+            if fixed:
+                raise ValueError(f"user: {', '.join(sorted(fixed))} is set per method, not here")
+            try:
+                strict_from_dict(SimulatedUserConfig, self.user)
+            except (TypeError, ValueError, OlafError) as exc:
+                raise ValueError(f"user: {exc}") from None
         for key, why in self.reasons.items():
             if not isinstance(why, str) or not why.strip():
                 raise ValueError(f"reasons.{key} must be a non-empty line saying why, got {why!r}")

@@ -55,7 +55,8 @@ def collect_interactions(ctx: StageContext, task: str, seed: int, policy: Path, 
     from olaf.interact import InteractConfig, interact
 
     config = InteractConfig(task=task, policy=str(policy), feedback=job.feedback, n=ctx.config.interactions,
-                            intervene=job.intervene, k=ctx.config.k, seed=seed)
+                            intervene=job.intervene, k=ctx.config.k, seed=seed,
+                            user_options=dict(ctx.config.user))
     summary = interact(config, out, overwrite=True, progress=ctx.progress)
     if summary.interrupted:
         raise Interrupted(f"interaction collection into {out} was stopped after {summary.episodes} episodes")

@@ -1,7 +1,8 @@
 """A simulated user with privileged state, for reproducible experiments without a person.
 
 It keeps a *shadow* scripted expert in step with the task (the expert's action at the current
-state is what a competent operator would want), compares the robot's motion with it, and when a
+state is what a competent operator would want; ``reference="teacher"`` makes it the task's
+Markov teacher, which reads its phase off the state instead of its own history), compares the robot's motion with it, and when a
 mistake persists it stops the robot after a human-like reaction delay (the paper cites 1-2 s)
 with a correction for the state at the stop, long (directional, in the robot's frame) or short
 (object-centric), drawn from many phrasings. It can give vague or wrong corrections at set
@@ -26,11 +27,15 @@ from olaf.users.base import FEEDBACK_KINDS, Correction, User
 DWELL_PHASES = ("close", "release", "lift")
 HOVER_PHASES = ("approach",)
 TRANSLATION_AXES = ("x", "y", "z")
+REFERENCES = ("plan", "teacher")
 
 
 @dataclass
 class SimulatedUserConfig:
     feedback: str = "long"
+    # whose action is the reference: "plan" (the task's scripted state machine kept in step with
+    # the robot) or "teacher" (its Markov teacher: the same waypoints chosen from the state alone)
+    reference: str = "plan"
     delay_steps: tuple[int, int] = (20, 40)  # 1-2 s at 20 Hz
     vague_rate: float = 0.0
     wrong_rate: float = 0.0
@@ -46,6 +51,8 @@ class SimulatedUserConfig:
     def __post_init__(self) -> None:
         if self.feedback not in FEEDBACK_KINDS:
             raise ValueError(f"feedback must be one of {FEEDBACK_KINDS}, got {self.feedback!r}")
+        if self.reference not in REFERENCES:
+            raise ValueError(f"reference must be one of {REFERENCES}, got {self.reference!r}")
         for name in ("delay_steps", "intervention_steps"):
             low, high = getattr(self, name)
             if not 0 <= low <= high:
@@ -152,7 +159,7 @@ class SimulatedUser(User):
     def reset(self, env: TaskEnv, seed: int) -> None:
         self.rng = np.random.default_rng(seed + 7_919)
         if self._env_id != id(env):
-            self.shadow = make_expert(env)
+            self.shadow = make_expert(env, reference=self.config.reference)
             self._env_id = id(env)
         self.shadow.reset(seed)
         self.detector.reset()
