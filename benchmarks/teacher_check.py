@@ -212,10 +212,11 @@ def label(args: argparse.Namespace) -> None:
             rows = {r["seed"]: r for r in results if r["reference"] == ref and r["scope"] == scope}
             outs = [np.array(rows[s]["test_outcomes"]) for s in args.seeds]
             diff = paired_bootstrap(np.stack(outs), np.stack(base)).text()
-            share = np.sum([rows[s]["labeled_steps"] for s in args.seeds]) / np.sum([rows[s]["steps"] for s in args.seeds])
-            print(f"| {ref}, {scope} | {100 * share:.0f}% of interaction steps | "
-                  f"{' / '.join(f'{100 * o.mean():.0f}' for o in outs)} | {100 * np.mean([o.mean() for o in outs]):.1f} | "
-                  f"{diff} |")
+            labeled = np.sum([rows[s]["labeled_steps"] for s in args.seeds])
+            share = labeled / np.sum([rows[s]["steps"] for s in args.seeds])
+            per_seed = " / ".join(f"{100 * o.mean():.0f}" for o in outs)
+            print(f"| {ref}, {scope} | {100 * share:.0f}% of interaction steps | {per_seed} | "
+                  f"{100 * np.mean([o.mean() for o in outs]):.1f} | {diff} |")
 
 
 def main() -> None:

@@ -39,6 +39,17 @@ def test_no_stop_for_an_expert_that_succeeds(task: str) -> None:
     env.close()
 
 
+def test_auto_reference_is_the_teacher_where_a_task_has_one() -> None:
+    from olaf.envs.can import CanTeacher
+
+    for task, teacher in (("can", True), ("square", False)):
+        env = make_env(task)
+        user = SimulatedUser(SimulatedUserConfig(reference="auto"))
+        user.reset(env, seed=0)
+        assert isinstance(user.shadow, CanTeacher) is teacher
+        env.close()
+
+
 def test_no_stop_for_the_teacher_under_a_teacher_referenced_user() -> None:
     env = make_env("can")
     actor = ExpertActor(make_expert(env, reference="teacher"))

@@ -89,7 +89,9 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
     lines += [f"{protocol}, mean ± std over seeds {config.seeds}; critic "
               f"`{config.critic}`; M = {config.demos or 'task default'} demos, N = {config.interactions} "
               f"interaction episodes, K = {config.k}. The pretrained policy is evaluated once "
-              f"({config.pretrain_eval_n} rollouts).", ""]
+              f"({config.pretrain_eval_n} rollouts)."
+              + (" Simulated user: " + ", ".join(f"{k} = {v}" for k, v in config.user.items()) + "."
+                 if config.user else ""), ""]
     lines += ["| Method | " + " | ".join(t.capitalize() for t in tasks) + " |",
               "|---|" + "---|" * len(tasks)]
     names = [PRETRAINED_ROW] + [m.name for m in config.methods]

@@ -2,11 +2,12 @@
 
 It keeps a *shadow* scripted expert in step with the task (the expert's action at the current
 state is what a competent operator would want; ``reference="teacher"`` makes it the task's
-Markov teacher, which reads its phase off the state instead of its own history), compares the robot's motion with it, and when a
-mistake persists it stops the robot after a human-like reaction delay (the paper cites 1-2 s)
-with a correction for the state at the stop, long (directional, in the robot's frame) or short
-(object-centric), drawn from many phrasings. It can give vague or wrong corrections at set
-rates, as real users do, and can intervene by letting the expert drive for a while.
+Markov teacher, which reads its phase off the state instead of its own history), compares the
+robot's motion with it, and when a mistake persists it stops the robot after a human-like
+reaction delay (the paper cites 1-2 s) with a correction for the state at the stop, long
+(directional, in the robot's frame) or short (object-centric), drawn from many phrasings. It
+can give vague or wrong corrections at set rates, as real users do, and can intervene by
+letting the expert drive for a while.
 """
 
 from __future__ import annotations
@@ -27,14 +28,15 @@ from olaf.users.base import FEEDBACK_KINDS, Correction, User
 DWELL_PHASES = ("close", "release", "lift")
 HOVER_PHASES = ("approach",)
 TRANSLATION_AXES = ("x", "y", "z")
-REFERENCES = ("plan", "teacher")
+REFERENCES = ("plan", "teacher", "auto")
 
 
 @dataclass
 class SimulatedUserConfig:
     feedback: str = "long"
     # whose action is the reference: "plan" (the task's scripted state machine kept in step with
-    # the robot) or "teacher" (its Markov teacher: the same waypoints chosen from the state alone)
+    # the robot), "teacher" (its Markov teacher: the same waypoints chosen from the state alone)
+    # or "auto" (the teacher where the task has one, else the plan)
     reference: str = "plan"
     delay_steps: tuple[int, int] = (20, 40)  # 1-2 s at 20 Hz
     vague_rate: float = 0.0
@@ -60,6 +62,15 @@ class SimulatedUserConfig:
         for name in ("vague_rate", "wrong_rate"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
+
+
+def reference_for(env: TaskEnv, reference: str) -> str:
+    """The reference a task gets: ``auto`` is the Markov teacher where the task has one."""
+    from olaf.envs import TEACHERS
+
+    if reference == "auto":
+        return "teacher" if env.name in TEACHERS else "plan"
+    return reference
 
 
 def dominant_motion(reference: np.ndarray) -> tuple[str, int]:
@@ -159,7 +170,7 @@ class SimulatedUser(User):
     def reset(self, env: TaskEnv, seed: int) -> None:
         self.rng = np.random.default_rng(seed + 7_919)
         if self._env_id != id(env):
-            self.shadow = make_expert(env, reference=self.config.reference)
+            self.shadow = make_expert(env, reference=reference_for(env, self.config.reference))
             self._env_id = id(env)
         self.shadow.reset(seed)
         self.detector.reset()
