@@ -252,7 +252,8 @@ def _cmd_interact(args: argparse.Namespace) -> int:
     config = InteractConfig(task=args.task, policy=args.policy, user=args.user, feedback=args.feedback, n=args.n,
                             intervene=args.intervene, k=args.k, seed=args.seed, max_stops=args.max_stops,
                             vague_rate=args.vague_rate, wrong_rate=args.wrong_rate,
-                            user_options={"readback": args.readback, "k": args.k} if args.user == "keyboard" else {})
+                            user_options=({"readback": args.readback, "k": args.k} if args.user == "keyboard"
+                                          else {"reference": args.reference} if args.user == "simulated" else {}))
     summary = interact(config, args.out, overwrite=args.overwrite, progress=args.user == "simulated")
     print(summary.text())
     return 130 if summary.interrupted else 0
@@ -415,6 +416,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-stops", type=_positive_int, default=3, help="stops per episode with --intervene")
     p.add_argument("--vague-rate", type=float, default=0.0, help="share of vague corrections")
     p.add_argument("--wrong-rate", type=float, default=0.0, help="share of corrections in the wrong direction")
+    p.add_argument("--reference", default="plan", choices=("plan", "teacher", "auto"),
+                   help="with the simulated user: whose action it corrects toward, the task's plan expert kept in "
+                        "step (default), its Markov teacher, or auto (the teacher where the task has one)")
     p.add_argument("--readback", default="embedded",
                    help="with --user keyboard: the critic that says back what it made of each correction "
                         "before it is used (none: off)")
