@@ -9,7 +9,9 @@ the Markov teacher (``teacher``: the same waypoints chosen from the state alone)
   stops in an interaction dataset (the state the user stopped it in), within ``--budget`` steps.
 * ``label``: for each seed of a finished experiment, the interaction dataset with the robot's
   actions replaced by the reference's, on every robot step (``all``: DAgger), on the K steps
-  before each stop (``window``), or from each mistake's onset to its stop (``onset``); then
+  before each stop (``window``), or from each mistake's onset to its stop (``onset``) (with
+  ``--label nearest``: the paper's one-dimensional relabel nearest to it, what a perfect critic
+  choosing per step among the paper's candidates could give); then
   retraining on demos + that data exactly as an experiment cell does (checkpoint chosen on
   validation rollouts, scored on the shared test rollouts), side by side with the experiment's
   BC cell on the same test rollouts (paired difference with a 95% bootstrap interval).
@@ -40,6 +42,7 @@ from olaf.envs.expert import ScriptedExpert
 
 REFERENCES = ("plan", "teacher")
 SCOPES = ("all", "window", "onset")
+LABELS = ("action", "nearest")  # the reference's action, or the paper's candidate nearest to it
 
 
 def reference_expert(env: TaskEnv, reference: str, seed: int = 0) -> ScriptedExpert:
@@ -101,7 +104,20 @@ def drive(args: argparse.Namespace) -> None:
         print(f"| {seed} | {ref} | {w}/{n} ({100 * w / n:.0f}%) | {tw}/{tn} ({100 * tw / max(tn, 1):.0f}%) |")
 
 
-def label_episode(env: TaskEnv, episode, reference: str, scope: str, k: int) -> tuple[np.ndarray, int]:
+def nearest_candidate(original: np.ndarray, wanted: np.ndarray) -> np.ndarray:
+    """Of the paper's relabels (onedim+original, move 0.2, the gripper open or closed), the one
+    nearest ``wanted``: what a perfect critic choosing per step among the paper's candidates gives."""
+    from olaf.critic.intent import ONEDIM_MOVES
+    from olaf.critic.proposals import Proposal
+
+    proposal = Proposal()
+    grip = 1.0 if wanted[6] > 0 else -1.0
+    options = [proposal.apply(original, i, grip) for i in range(len(ONEDIM_MOVES))]
+    return min(options, key=lambda a: float(np.linalg.norm((a - wanted)[:6])))
+
+
+def label_episode(env: TaskEnv, episode, reference: str, scope: str, k: int,
+                  how: str = "action") -> tuple[np.ndarray, int]:
     """The episode's actions with the reference's on the scope's robot steps, and how many changed."""
     table = episode.tables[CORRECTIONS_KEY]
     modes = episode.action_modes
@@ -126,21 +142,22 @@ def label_episode(env: TaskEnv, episode, reference: str, scope: str, k: int) -> 
         expert.sync()  # the plan expert in step along the trajectory, as the simulated user's shadow
         action = expert.act()
         if i in chosen:
-            actions[i] = action
+            actions[i] = action if how == "action" else nearest_candidate(episode.actions[i], action)
     return actions, len(chosen)
 
 
-def write_labeled(source: Path, out: Path, reference: str, scope: str, k: int) -> dict:
+def write_labeled(source: Path, out: Path, reference: str, scope: str, k: int, how: str) -> dict:
     from olaf.data.episode import Episode
 
     changed, steps = 0, 0
     with open_dataset(source) as f:
         env = env_from_args(env_args_of(f), str(source))
-        attrs = {"olaf_teacher_label": {"reference": reference, "scope": scope, "k": k, "source": str(source)}}
+        attrs = {"olaf_teacher_label": {"reference": reference, "scope": scope, "k": k, "label": how,
+                                        "source": str(source)}}
         with recording(out, env_args_of(f), attrs, overwrite=True, progress=False) as rec:
             for name in episode_names(f):
                 episode = read_episode(f["data"][name])
-                actions, n = label_episode(env, episode, reference, scope, k)
+                actions, n = label_episode(env, episode, reference, scope, k, how)
                 changed += n
                 steps += len(episode)
                 rec.add(Episode(obs=episode.obs, next_obs=episode.next_obs, actions=actions, rewards=episode.rewards,
@@ -150,7 +167,7 @@ def write_labeled(source: Path, out: Path, reference: str, scope: str, k: int) -
     return {"labeled_steps": changed, "steps": steps}
 
 
-def cell(job: tuple[str, str, int, str, str, str, int]) -> dict:
+def cell(job: tuple[str, str, int, str, str, str, int, str]) -> dict:
     """Label, retrain and test one (seed, reference, scope), resumable through its marker."""
     from olaf.evaluate import evaluate
     from olaf.experiments.config import ExperimentConfig
@@ -158,16 +175,17 @@ def cell(job: tuple[str, str, int, str, str, str, int]) -> dict:
     from olaf.seeds import EVAL_SEED_BASE, VALIDATION_SEED_BASE
     from olaf.train import train
 
-    experiment, task, seed, interactions, reference, scope, k = job
+    experiment, task, seed, interactions, reference, scope, k, how = job
     folder = Path(experiment) / task / f"seed{seed}" / "teacher_check"
     folder.mkdir(parents=True, exist_ok=True)
-    key = f"{reference}-{scope}" + (f"-k{k}" if scope == "window" else "")
+    key = f"{reference}-{scope}" + (f"-k{k}" if scope == "window" else "") + ("" if how == "action" else f"-{how}")
     marker = folder / f"{key}.done.json"
     if marker.exists():
         return json.loads(marker.read_text())
     t0 = time.time()
     data = folder / f"{key}.hdf5"
-    counts = write_labeled(Path(experiment) / task / f"seed{seed}" / f"{interactions}.hdf5", data, reference, scope, k)
+    counts = write_labeled(Path(experiment) / task / f"seed{seed}" / f"{interactions}.hdf5", data, reference, scope, k,
+                           how)
     config = ExperimentConfig.from_dict(json.loads((Path(experiment) / "config.json").read_text()))
     retrain = config.retrain
     demos = Path(experiment) / task / f"seed{seed}" / "pretrain" / "demos.hdf5"
@@ -177,7 +195,7 @@ def cell(job: tuple[str, str, int, str, str, str, int]) -> dict:
     metrics = train(train_config, folder / key, resume=True, progress=False)
     chosen = folder / key / f"epoch_{metrics['best_epoch']}.pt"
     result = evaluate(chosen, task, n=retrain.test_n, seed=EVAL_SEED_BASE, progress=False)
-    out = {"seed": seed, "reference": reference, "scope": scope, "k": k, **counts,
+    out = {"seed": seed, "reference": reference, "scope": scope, "k": k, "label": how, **counts,
            "selected_epoch": metrics["best_epoch"], "validation_success_rate": metrics["best_success_rate"],
            "test_success_rate": result.success_rate, "test_outcomes": [int(e["success"]) for e in result.episodes],
            "seconds": time.time() - t0}
@@ -188,7 +206,7 @@ def cell(job: tuple[str, str, int, str, str, str, int]) -> dict:
 def label(args: argparse.Namespace) -> None:
     from olaf.stats import paired_bootstrap
 
-    jobs = [(args.experiment, args.task, seed, args.interactions, ref, scope, args.k)
+    jobs = [(args.experiment, args.task, seed, args.interactions, ref, scope, args.k, args.label)
             for ref in args.reference for scope in args.scope for seed in args.seeds]
     t0 = time.time()
     results = []
@@ -210,12 +228,13 @@ def label(args: argparse.Namespace) -> None:
     for ref in args.reference:
         for scope in args.scope:
             rows = {r["seed"]: r for r in results if r["reference"] == ref and r["scope"] == scope}
+            name = f"{ref}, {scope}" + ("" if args.label == "action" else f", {args.label} candidate")
             outs = [np.array(rows[s]["test_outcomes"]) for s in args.seeds]
             diff = paired_bootstrap(np.stack(outs), np.stack(base)).text()
             labeled = np.sum([rows[s]["labeled_steps"] for s in args.seeds])
             share = labeled / np.sum([rows[s]["steps"] for s in args.seeds])
             per_seed = " / ".join(f"{100 * o.mean():.0f}" for o in outs)
-            print(f"| {ref}, {scope} | {100 * share:.0f}% of interaction steps | {per_seed} | "
+            print(f"| {name} | {100 * share:.0f}% of interaction steps | {per_seed} | "
                   f"{100 * np.mean([o.mean() for o in outs]):.1f} | {diff} |")
 
 
@@ -229,6 +248,8 @@ def main() -> None:
     parser.add_argument("--reference", nargs="+", default=list(REFERENCES), choices=REFERENCES)
     parser.add_argument("--scope", nargs="+", default=list(SCOPES), choices=SCOPES)
     parser.add_argument("--k", type=int, default=15)
+    parser.add_argument("--label", default="action", choices=LABELS,
+                        help="label: the reference's action, or the paper's candidate nearest to it")
     parser.add_argument("--n", type=int, default=30, help="drive: episodes from reset")
     parser.add_argument("--budget", type=int, default=200, help="drive: steps a takeover may take")
     parser.add_argument("--baseline", default="bc-self-imitation", help="label: the cell compared against")
