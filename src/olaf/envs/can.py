@@ -152,8 +152,6 @@ class CanExpert(ScriptedExpert):
         return self.servo(goal, geometry.yaw_of(env.eef_mat), OPEN)
 
 
-
-
 class CanTeacher(CanExpert):
     """The same waypoints as :class:`CanExpert`, chosen from the state alone (a Markov teacher).
 
