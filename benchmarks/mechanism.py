@@ -22,7 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections import defaultdict
+from collections import Counter, defaultdict
 from pathlib import Path
 
 import numpy as np
@@ -94,6 +94,28 @@ def wrong_sign(path: Path) -> dict[str, float]:
             "wrong_meant": _share(wrong_meant, meant_n), "grip_n": grip_n, "grip_wrong": _share(grip_wrong, grip_n)}
 
 
+def gripper_stops(path: Path) -> Counter:
+    """Per mistake whose intent names a gripper command: stops, and stops whose relabeled
+    gripper (its first relabeled step) is against it."""
+    counts: Counter = Counter()
+    for ep in _episodes(path):
+        status, actions = ep["relabel_status"][()], ep["actions"][()]
+        corrections = ep["corrections"]
+        relabeled = np.flatnonzero(status == int(RelabelStatus.RELABELED))
+        previous = -1
+        for stop, raw in zip(corrections["step"][()], corrections["intent"][()], strict=True):
+            intent = json.loads(raw)
+            steps = relabeled[(relabeled > previous) & (relabeled < stop)]
+            previous = int(stop)
+            if not intent.get("gripper") or not len(steps):
+                continue
+            want = 1.0 if intent["gripper"] == "close" else -1.0
+            key = f"{intent['mistake']} ({intent['gripper']})"
+            counts[(key, "stops")] += 1
+            counts[(key, "wrong")] += int(actions[steps[0], 6] * want <= 0)
+    return counts
+
+
 def window_placement(path: Path, k: int) -> dict[str, float]:
     """Delay (onset -> stop) and the mistake's steps before / inside the K window, per stop."""
     delays = []
@@ -131,6 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     stats: dict[str, dict[str, list[np.ndarray]]] = defaultdict(lambda: defaultdict(list))
     relabels: dict[tuple[str, str], list[dict]] = defaultdict(list)
+    grippers: dict[tuple[str, str], Counter] = defaultdict(Counter)
     windows: dict[tuple[str, str, int], list[dict]] = defaultdict(list)
     said: dict[str, list[dict[str, int]]] = defaultdict(lambda: [defaultdict(int), defaultdict(int)])
     ks = [int(k) for k in args.k.split(",")]
@@ -146,7 +169,9 @@ def main(argv: list[str] | None = None) -> int:
             for data in sorted(seed_dir.glob("interact_*.hdf5")):
                 kind = data.stem.split("__")[0]
                 if "__relabel_" in data.stem:
-                    relabels[(task, data.stem.split("__relabel_")[1] + f" ({kind})")].append(wrong_sign(data))
+                    name = data.stem.split("__relabel_")[1] + f" ({kind})"
+                    relabels[(task, name)].append(wrong_sign(data))
+                    grippers[(task, name)].update(gripper_stops(data))
                     continue
                 stats[task][f"robot ({kind})"].append(mean_abs([data], "robot"))
                 stats[task][f"windows ({kind})"].append(mean_abs([data], "windows"))
@@ -171,6 +196,11 @@ def main(argv: list[str] | None = None) -> int:
         mean = {key: float(np.nanmean([r[key] for r in rows])) for key in rows[0]}
         print(f"| {task} | {name} | {mean['steps']:.0f} | {mean['orig_wrong_chosen']:.1%} | {mean['wrong_chosen']:.1%} "
               f"| {mean['wrong_meant']:.1%} | {mean['grip_n']:.0f} | {mean['grip_wrong']:.1%} |")
+    print("\n## Gripper relabels against the user's meaning, per mistake (stops, all seeds)\n")
+    print("| task | relabeling | mistake (meant gripper) | stops | against the meaning |\n|---|---|---|---|---|")
+    for (task, name), counts in sorted(grippers.items()):
+        for key in sorted({k for k, _ in counts}):
+            print(f"| {task} | {name} | {key} | {counts[(key, 'stops')]} | {counts[(key, 'wrong')]} |")
     print("\n## Where the K window falls (per stop, mean over seeds)\n")
     print("| task | data | K | stops | delay onset->stop (mean, min-max) | mistake steps before the window | "
           "inside it | window steps before the onset |")
