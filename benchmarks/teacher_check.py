@@ -132,9 +132,7 @@ def label_episode(env: TaskEnv, episode, reference: str, scope: str, k: int,
             chosen.update(i for i in range(max(start, 0), int(stop)) if modes[i] == int(ActionMode.ROBOT))
     actions = episode.actions.copy()
     expert = reference_expert(env, reference)
-    env.set_state(episode.states[0])
-    env.t = 0
-    env._track_rest_height()
+    restore(env, episode.states[0], episode.states[0], 0)
     for i in range(len(episode)):
         env.set_state(episode.states[i])
         env.t = i
