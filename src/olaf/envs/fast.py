@@ -102,6 +102,7 @@ class FastStepper:
             mujoco.mj_step1(self.m, self.d)
             if i == 0:
                 env._pre_action(action, True)  # robosuite's own: goals, history buffers, first torques
+                self._prepare_control()
             else:
                 self._control()
             mujoco.mj_step2(self.m, self.d)
@@ -112,60 +113,38 @@ class FastStepper:
         return env._get_observations(), reward, done, info
 
     # ----- the controllers, between policy steps -----
+    def _prepare_control(self) -> None:
+        """What stays fixed between policy steps: the arm's goal, gains and index arrays, and the
+        gripper's clipped command (SimpleGripController's output depends only on its goal)."""
+        arm, gripper = self.arm, self.gripper
+        self.arm_args = (np.asarray(arm.qpos_index, dtype=np.int64), np.asarray(arm.qvel_index, dtype=np.int64),
+                         np.asarray(arm.goal_pos, dtype=np.float64), np.asarray(arm.goal_ori, dtype=np.float64),
+                         np.asarray(arm.kp, dtype=np.float64), np.asarray(arm.kd, dtype=np.float64),
+                         np.asarray(arm.initial_joint, dtype=np.float64))
+        self.gripper_ctrl = None
+        if gripper is not None and gripper.goal_qvel is not None:
+            bias, weight = self.gripper_scale
+            low, high = self.limits["right_gripper"]
+            self.gripper_ctrl = _clip(bias + weight * np.array(gripper.goal_qvel), low, high)
+
     def _control(self) -> None:
         """robosuite's ``robot.control(action, policy_step=False)`` for OSC_POSE + simple grip."""
-        d = self.d
-        # composite.update_state(): the arm's origin is its base's centre site
-        self.arm.update_origin(np.array(d.site_xpos[self.center_site]),
-                               np.array(d.site_xmat[self.center_site].reshape([3, 3])))
+        m, d = self.m, self.d
         for name, idx in self.parts:
-            applied = self._arm_torques() if name == "right" else self._gripper_vels()
-            low, high = self.limits[name]
-            d.ctrl[idx] = _clip(applied, low, high)
-
-    def _arm_torques(self) -> np.ndarray:
-        """OperationalSpaceController.run_controller, operation for operation (copies that change
-        no value are left out)."""
-        m, d, arm = self.m, self.d, self.arm
-        qvel = d.qvel
-        if arm.new_update:  # Controller.update (lite physics: no forward)
-            jacp, jacr = self.jacp, self.jacr
-            mujoco.mj_jacSite(m, d, jacp, jacr, self.ref_site)
-            arm.ref_pos[:] = d.site_xpos[self.ref_site]
-            arm.ref_ori_mat[:, :] = d.site_xmat[self.ref_site].reshape([3, 3])
-            arm.ref_pos_vel[:] = np.dot(jacp, qvel)
-            arm.ref_ori_vel[:] = np.dot(jacr, qvel)
-            arm.J_pos[:, :] = jacp[:, arm.qvel_index]
-            arm.J_ori[:, :] = jacr[:, arm.qvel_index]
-            arm.J_full[:3, :] = arm.J_pos
-            arm.J_full[3:, :] = arm.J_ori
-            arm.joint_pos = d.qpos[arm.qpos_index]
-            arm.joint_vel = qvel[arm.qvel_index]
-            mujoco.mj_fullM(m, self.full_mass, d.qM)
-            arm.mass_matrix = self.full_mass[arm.qvel_index, :][:, arm.qvel_index]
-            arm.new_update = False
-        mujoco.mj_jacSite(m, d, self.center_jacp, self.center_jacr, self.center_site)
-        torques = _osc_kernel(arm.origin_pos, arm.origin_ori, arm.goal_pos, arm.goal_ori, arm.ref_pos, arm.ref_ori_mat,
-                               arm.ref_pos_vel, arm.ref_ori_vel, self.center_jacp, self.center_jacr, qvel, arm.kp,
-                               arm.kd, arm.mass_matrix, arm.J_full, arm.J_pos, arm.J_ori, d.qfrc_bias[arm.qvel_index],
-                               arm.initial_joint, arm.joint_pos, arm.joint_vel)
-        arm.torques = torques
-        arm.new_update = True
-        return torques
-
-    def _gripper_vels(self) -> np.ndarray:
-        """SimpleGripController.run_controller (no interpolator, action scaling on)."""
-        gripper, d = self.gripper, self.d
-        if gripper.goal_qvel is None:
-            return gripper.run_controller()
-        if gripper.new_update:  # GripperController.update
-            gripper.joint_pos = d.qpos[gripper.qpos_index]
-            gripper.joint_vel = d.qvel[gripper.qvel_index]
-            gripper.new_update = False
-        bias, weight = self.gripper_scale
-        gripper.vels = bias + weight * np.array(gripper.goal_qvel)
-        gripper.new_update = True
-        return gripper.vels
+            if name == "right":
+                mujoco.mj_jacSite(m, d, self.jacp, self.jacr, self.ref_site)
+                mujoco.mj_jacSite(m, d, self.center_jacp, self.center_jacr, self.center_site)
+                mujoco.mj_fullM(m, self.full_mass, d.qM)
+                low, high = self.limits[name]
+                d.ctrl[idx] = _clip(_arm_substep(d.site_xpos, d.site_xmat, self.ref_site, self.center_site, self.jacp,
+                                                 self.jacr, self.center_jacp, self.center_jacr, d.qpos, d.qvel,
+                                                 self.full_mass, d.qfrc_bias, *self.arm_args), low, high)
+            elif self.gripper_ctrl is not None:
+                d.ctrl[idx] = self.gripper_ctrl
+            else:  # no goal yet: robosuite's controller sets a zero goal itself
+                low, high = self.limits[name]
+                d.ctrl[idx] = _clip(self.gripper.run_controller(), low, high)
+                self._prepare_control()
 
     # ----- observables: one timer for all (same rate, no delay), robosuite's update where it samples -----
     def _shared_timer(self) -> tuple[float, bool, float, float] | None:
@@ -196,6 +175,47 @@ class FastStepper:
         if timer is not None:
             for o in self.observables:
                 o._time_since_last_sample = timer[0]
+
+
+@numba.njit(cache=True)
+def _arm_substep(site_xpos, site_xmat, ref_site, center_site, jacp, jacr, center_jacp, center_jacr, qpos, qvel,
+                 full_mass, qfrc_bias, qpos_index, qvel_index, goal_pos, goal_ori, kp, kd, initial_joint):
+    """One substep of OSC_POSE: ``Controller.update`` (lite physics: no forward) and the arm's
+    origin update gathered from MuJoCo's arrays in one compiled call (exact copies: indexing and
+    ``np.dot`` as robosuite's), then :func:`_osc_kernel`. The arm controller's own attributes are
+    left as the policy step set them; its ``new_update`` stays True, so robosuite recomputes them
+    at the next policy step, as it does after its own substeps."""
+    n = qvel_index.shape[0]
+    ref_pos_vel = np.dot(jacp, qvel)
+    ref_ori_vel = np.dot(jacr, qvel)
+    origin_pos = site_xpos[center_site].copy()
+    origin_ori = site_xmat[center_site].copy().reshape((3, 3))
+    ref_pos = site_xpos[ref_site].copy()
+    ref_ori_mat = site_xmat[ref_site].copy().reshape((3, 3))
+    J_pos = np.empty((3, n))  # noqa: N806
+    J_ori = np.empty((3, n))  # noqa: N806
+    J_full = np.empty((6, n))  # noqa: N806
+    mass_transposed = np.empty((n, n))  # robosuite's mass_matrix[idx, :][:, idx] is Fortran-ordered: so is ours
+    joint_vel = np.empty(n)
+    bias = np.empty(n)
+    for j in range(n):
+        col = qvel_index[j]
+        for r in range(3):
+            J_pos[r, j] = jacp[r, col]
+            J_ori[r, j] = jacr[r, col]
+            J_full[r, j] = jacp[r, col]
+            J_full[3 + r, j] = jacr[r, col]
+        for i in range(n):
+            mass_transposed[j, i] = full_mass[qvel_index[i], col]
+        joint_vel[j] = qvel[col]
+        bias[j] = qfrc_bias[col]
+    mass_matrix = mass_transposed.T
+    joint_pos = np.empty(qpos_index.shape[0])
+    for j in range(qpos_index.shape[0]):
+        joint_pos[j] = qpos[qpos_index[j]]
+    return _osc_kernel(origin_pos, origin_ori, goal_pos, goal_ori, ref_pos, ref_ori_mat, ref_pos_vel, ref_ori_vel,
+                       center_jacp, center_jacr, qvel, kp, kd, mass_matrix, J_full, J_pos, J_ori, bias,
+                       initial_joint, joint_pos, joint_vel)
 
 
 @numba.njit(cache=True)
