@@ -82,6 +82,13 @@ class FastStepper:
         ctrlrange = self.m.actuator_ctrlrange
         self.limits = {name: (ctrlrange[idx, 0], ctrlrange[idx, 1]) for name, idx in self.parts}
         self.substeps = int(env.control_timestep / env.model_timestep)
+        d = self.d
+        self.site_xpos, self.site_xmat, self.qpos, self.qvel = d.site_xpos, d.site_xmat, d.qpos, d.qvel
+        self.qfrc_bias, self.qM = d.qfrc_bias, d.qM
+        indexes = dict(self.parts)
+        self.arm_idx = np.asarray(indexes["right"], dtype=np.int64)
+        self.gripper_idx = np.asarray(indexes.get("right_gripper", []), dtype=np.int64)
+        self.no_index, self.no_value = np.zeros(0, dtype=np.int64), np.zeros(0)
 
     # ----- one control step -----
     def step(self, action: np.ndarray) -> tuple[Any, float, bool, dict]:
@@ -126,25 +133,29 @@ class FastStepper:
             bias, weight = self.gripper_scale
             low, high = self.limits["right_gripper"]
             self.gripper_ctrl = _clip(bias + weight * np.array(gripper.goal_qvel), low, high)
+        d = self.d
+        grip_idx, grip_ctrl = self.no_index, self.no_value
+        if self.gripper_ctrl is not None:
+            grip_idx, grip_ctrl = self.gripper_idx, np.asarray(self.gripper_ctrl, dtype=np.float64)
+        low, high = self.limits["right"]
+        # MuJoCo's arrays as numpy views of its memory, fetched once (the model and data outlive resets:
+        # the tasks are built with hard_reset=False)
+        self.substep_args = (self.site_xpos, self.site_xmat, self.ref_site, self.center_site, self.jacp, self.jacr,
+                             self.center_jacp, self.center_jacr, self.qpos, self.qvel, self.full_mass, self.qfrc_bias,
+                             *self.arm_args, d.ctrl, self.arm_idx, np.asarray(low, dtype=np.float64),
+                             np.asarray(high, dtype=np.float64), grip_idx, grip_ctrl)
 
     def _control(self) -> None:
         """robosuite's ``robot.control(action, policy_step=False)`` for OSC_POSE + simple grip."""
+        if self.gripper_ctrl is None and self.gripper is not None:  # no goal yet: robosuite's own sets a zero goal
+            low, high = self.limits["right_gripper"]
+            self.d.ctrl[self.gripper_idx] = _clip(self.gripper.run_controller(), low, high)
+            self._prepare_control()
         m, d = self.m, self.d
-        for name, idx in self.parts:
-            if name == "right":
-                mujoco.mj_jacSite(m, d, self.jacp, self.jacr, self.ref_site)
-                mujoco.mj_jacSite(m, d, self.center_jacp, self.center_jacr, self.center_site)
-                mujoco.mj_fullM(m, self.full_mass, d.qM)
-                low, high = self.limits[name]
-                d.ctrl[idx] = _clip(_arm_substep(d.site_xpos, d.site_xmat, self.ref_site, self.center_site, self.jacp,
-                                                 self.jacr, self.center_jacp, self.center_jacr, d.qpos, d.qvel,
-                                                 self.full_mass, d.qfrc_bias, *self.arm_args), low, high)
-            elif self.gripper_ctrl is not None:
-                d.ctrl[idx] = self.gripper_ctrl
-            else:  # no goal yet: robosuite's controller sets a zero goal itself
-                low, high = self.limits[name]
-                d.ctrl[idx] = _clip(self.gripper.run_controller(), low, high)
-                self._prepare_control()
+        mujoco.mj_jacSite(m, d, self.jacp, self.jacr, self.ref_site)
+        mujoco.mj_jacSite(m, d, self.center_jacp, self.center_jacr, self.center_site)
+        mujoco.mj_fullM(m, self.full_mass, self.qM)
+        _arm_substep(*self.substep_args)
 
     # ----- observables: one timer for all (same rate, no delay), robosuite's update where it samples -----
     def _shared_timer(self) -> tuple[float, bool, float, float] | None:
@@ -179,7 +190,8 @@ class FastStepper:
 
 @numba.njit(cache=True)
 def _arm_substep(site_xpos, site_xmat, ref_site, center_site, jacp, jacr, center_jacp, center_jacr, qpos, qvel,
-                 full_mass, qfrc_bias, qpos_index, qvel_index, goal_pos, goal_ori, kp, kd, initial_joint):
+                 full_mass, qfrc_bias, qpos_index, qvel_index, goal_pos, goal_ori, kp, kd, initial_joint,
+                 ctrl, arm_idx, low, high, grip_idx, grip_ctrl):
     """One substep of OSC_POSE: ``Controller.update`` (lite physics: no forward) and the arm's
     origin update gathered from MuJoCo's arrays in one compiled call (exact copies: indexing and
     ``np.dot`` as robosuite's), then :func:`_osc_kernel`. The arm controller's own attributes are
@@ -213,9 +225,13 @@ def _arm_substep(site_xpos, site_xmat, ref_site, center_site, jacp, jacr, center
     joint_pos = np.empty(qpos_index.shape[0])
     for j in range(qpos_index.shape[0]):
         joint_pos[j] = qpos[qpos_index[j]]
-    return _osc_kernel(origin_pos, origin_ori, goal_pos, goal_ori, ref_pos, ref_ori_mat, ref_pos_vel, ref_ori_vel,
-                       center_jacp, center_jacr, qvel, kp, kd, mass_matrix, J_full, J_pos, J_ori, bias,
-                       initial_joint, joint_pos, joint_vel)
+    torques = _osc_kernel(origin_pos, origin_ori, goal_pos, goal_ori, ref_pos, ref_ori_mat, ref_pos_vel,
+                          ref_ori_vel, center_jacp, center_jacr, qvel, kp, kd, mass_matrix, J_full, J_pos, J_ori,
+                          bias, initial_joint, joint_pos, joint_vel)
+    for j in range(arm_idx.shape[0]):  # np.clip: exact, NaN stays NaN
+        ctrl[arm_idx[j]] = min(max(torques[j], low[j]), high[j]) if torques[j] == torques[j] else torques[j]
+    for j in range(grip_idx.shape[0]):
+        ctrl[grip_idx[j]] = grip_ctrl[j]
 
 
 @numba.njit(cache=True)
