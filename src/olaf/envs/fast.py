@@ -8,8 +8,10 @@ step here). :class:`FastStepper` computes the same numbers with far less of it:
 - the policy step (the first substep, where goals are set and robosuite's history buffers are
   pushed) is robosuite's own ``_pre_action``, unchanged;
 - the other substeps compute the OSC torques with exactly robosuite's operations in robosuite's
-  order (its numba-compiled operational-space functions themselves), but with precomputed
-  indices and buffers and one ``mj_jacSite`` per site instead of one per quantity;
+  order (its numba-compiled operational-space functions themselves), in one compiled call per
+  substep that gathers the state from MuJoCo's arrays and writes the clipped torques and the
+  gripper's command (constant between policy steps) into ``ctrl``; one ``mj_jacSite`` per site
+  instead of one per quantity;
 - observables are advanced with one shared timer and robosuite's ``_update_observables`` is
   called only on the substeps where it samples or resets (with no delay or corruption, every
   other substep only adds to a timer).
