@@ -96,10 +96,42 @@ def test_teacher_comes_straight_down_over_the_can_but_not_beside_it() -> None:
     env.close()
 
 
+def _square_teacher_at_the_handle(env):
+    """Drive Square's teacher from reset until it starts closing on the handle."""
+    teacher = make_expert(env, reference="teacher")
+    env.reset(seed=0)
+    for _ in range(200):
+        action = teacher.act()
+        if teacher.phase == "close":
+            return teacher
+        env.step(action)
+    raise AssertionError("the teacher never reached the handle")
+
+
+def test_square_teacher_drives_from_reset_and_labels_without_history() -> None:
+    env = make_env("square")
+    episode = run_expert_episode(env, make_expert(env, reference="teacher"), seed=0)
+    assert episode.attrs["success"]
+    teacher = _square_teacher_at_the_handle(env)
+    state = env.get_state()
+    fresh = make_expert(env, reference="teacher").act()
+    assert np.array_equal(teacher.act(), fresh) and fresh[6] > 0  # at the handle, open: close it
+    # The plan expert at the same state in its lift phase (as after 15 steps of closing) heads up
+    plan = make_expert(env)
+    plan.goto("lift")
+    env.set_state(state)
+    assert plan.act()[2] > 0.5
+    # 4 cm above the handle, centred and turned: the teacher comes down
+    handle = teacher.grasp_point(env)
+    env._obs["robot0_eef_pos"] = handle + np.array([0.0, 0.0, 0.04])
+    assert teacher.act()[2] < -0.3 and teacher.phase == "descend"
+    env.close()
+
+
 def test_a_task_without_a_teacher_says_so() -> None:
     from olaf.errors import OlafError
 
-    env = make_env("square")
+    env = make_env("threading")
     with pytest.raises(OlafError, match="no Markov teacher"):
         make_expert(env, reference="teacher")
     with pytest.raises(OlafError, match="unknown reference"):

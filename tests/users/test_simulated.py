@@ -41,12 +41,13 @@ def test_no_stop_for_an_expert_that_succeeds(task: str) -> None:
 
 def test_auto_reference_is_the_teacher_where_a_task_has_one() -> None:
     from olaf.envs.can import CanTeacher
+    from olaf.envs.square import SquareTeacher
 
-    for task, teacher in (("can", True), ("square", False)):
+    for task, teacher in (("can", CanTeacher), ("square", SquareTeacher), ("threading", None)):
         env = make_env(task)
         user = SimulatedUser(SimulatedUserConfig(reference="auto"))
         user.reset(env, seed=0)
-        assert isinstance(user.shadow, CanTeacher) is teacher
+        assert type(user.shadow) is teacher if teacher else not type(user.shadow).__name__.endswith("Teacher")
         env.close()
 
 

@@ -36,6 +36,7 @@ TEACHERS = Registry(
     "teacher",
     {
         "can": "olaf.envs.can:CanTeacher",
+        "square": "olaf.envs.square:SquareTeacher",
     },
 )
 

@@ -211,3 +211,75 @@ class SquareExpert(ScriptedExpert):
                 self.goto("retreat")
             return self.servo(env.eef_pos, None, OPEN, jitter=False)
         return self.servo(env.eef_pos + [0, 0, 0.05], None, OPEN, jitter=False)
+
+
+class SquareTeacher(SquareExpert):
+    """The same waypoints as :class:`SquareExpert`, chosen from the state alone (a Markov teacher).
+
+    As :class:`olaf.envs.can.CanTeacher` is to the Can plan: the phase is read off the scene at
+    every step (holding the nut or not; where the gripper is relative to the handle; where the
+    nut is relative to the peg, and how far it is turned from fitting), and the action servos
+    straight toward the next waypoint that makes sense from there, without the plan's history
+    (its once-per-carry turn goal, its timed closing and lowering).
+    """
+
+    hover = 0.08  # metres above the handle where a far gripper travels
+    funnel = 0.03  # horizontal distance (m) over which the height falls from hover to grasp height
+    grasp_height = 0.003
+    aligned = 0.01  # horizontal error (m) within which the gripper may close on the handle
+    low = 0.015  # height above the handle (m) within which the gripper may close
+    closed_empty = 0.01  # finger gap (m) below which a closed gripper holds nothing
+    turn_ok = 0.1  # gripper yaw error (rad) within which it may go down onto the handle
+    far_from_peg = 0.05  # nut-peg horizontal distance (m) beyond which a low nut is lifted straight up
+
+    def sync(self) -> None:
+        """Nothing to do: the phase is read off the state at every step."""
+
+    def policy(self) -> np.ndarray:
+        env: NutAssemblySquare = self.env  # type: ignore[assignment]
+        nut, peg, eef = env.nut_pos, env.peg_pos, env.eef_pos
+        if env.is_success():
+            return self._phase("retreat", self.servo(eef + [0, 0, 0.05], None, OPEN, jitter=False))
+        if env.holding():
+            to_peg = float(np.linalg.norm((nut - peg)[:2]))
+            lowering = eef[2] < self.carry_height - 0.02
+            tol, turn_tol = (0.012, 0.1) if lowering else (0.006, 0.05)
+            if to_peg < tol and env.nut_peg_yaw_error() < turn_tol:
+                if nut[2] < env.table_z + 0.035:
+                    return self._phase("release", self.servo(eef, None, OPEN, jitter=False))
+                goal, yaw = self._place_goal(env, env.table_z + 0.06)
+                goal[2] = eef[2] + (env.table_z + 0.02 - nut[2])
+                return self._phase("lower", self.servo(goal, yaw, CLOSE, max_speed=0.5, max_turn=0.3, jitter=False))
+            if lowering and to_peg > self.far_from_peg:  # off the table first, straight up
+                handle = self.grasp_point(env)
+                return self._phase("lift", self.servo([handle[0], handle[1], self.carry_height], None, CLOSE,
+                                                      jitter=False))
+            goal, yaw = self._place_goal(env, self.carry_height)
+            return self._phase("align", self.servo(goal, yaw, CLOSE, max_speed=0.8, max_turn=0.3, jitter=False))
+        handle = self.grasp_point(env)
+        yaw = self.grasp_yaw(env)
+        offset = float(np.linalg.norm((eef - handle)[:2]))
+        height = eef[2] - handle[2]
+        if offset < self.aligned and height < self.low and self.yaw_error(yaw) < self.turn_ok:
+            if env.gripper_opening < self.closed_empty:  # closed on nothing: open where it is
+                return self._phase("descend", self.servo(handle + [0, 0, self.grasp_height], yaw, OPEN, jitter=False))
+            return self._phase("close", self.servo(handle + [0, 0, self.grasp_height], yaw, CLOSE, jitter=False))
+        share = float(np.clip((offset - self.aligned) / self.funnel, 0.0, 1.0))
+        if self.yaw_error(yaw) > self.turn_ok:
+            share = max(share, 0.5)  # turn before going all the way down
+        goal = handle + [0, 0, self.grasp_height + share * (self.hover - self.grasp_height)]
+        phase = "approach" if share > 0.5 else "descend"
+        return self._phase(phase, self.servo(goal, yaw, OPEN, max_speed=1.0 if share > 0.5 else 0.6))
+
+    def _place_goal(self, env: NutAssemblySquare, height: float) -> tuple[np.ndarray, float]:
+        """The plan's place goal with the nut's turn chosen from the current state."""
+        turn = self.place_turn(env)
+        gripper_yaw = geometry.yaw_of(env.eef_mat) + turn
+        goal = env.peg_pos + geometry.rot_z(turn) @ (env.eef_pos - env.nut_pos)
+        goal[2] = height
+        return goal, gripper_yaw
+
+    def _phase(self, phase: str, action: np.ndarray) -> np.ndarray:
+        if phase != self.phase:
+            self.phase, self.phase_steps = phase, 0
+        return action
