@@ -1,12 +1,12 @@
 """Step time: stock robosuite, olaf's fast path and the physics floor, side by side in one run.
 
-    .venv/bin/python benchmarks/env_step.py [--steps 300] [--tasks can square] [--eval-n 20] [--no-experts]
+    .venv/bin/python benchmarks/env_step.py [--steps 300] [--tasks can square] [--eval-n 20] [--no-experts] [--rounds 3]
 
 Per task, low-dim and with the two 84x84 cameras, the same random actions from the same seed:
 ``stock`` is the olaf task stepped through robosuite's ``env.step`` (``fast=False``), ``fast``
 the same task through ``olaf.envs.fast`` (the default), ``floor`` the same number of bare
 ``mujoco.mj_step`` calls on the env's own model and data (no controller, no observables: what
-no controller can beat). One environment is alive at a time. Then end-to-end evaluation
+no controller can beat). Each is the fastest of ``--rounds`` runs taken in turn. Then end-to-end evaluation
 (``olaf.evaluate.evaluate``, one process) of an mlp-gmm and a transformer-gmm policy, stock vs
 fast, in rollouts/s on the same seeds, and each expert's success over ``--seeds`` seeds.
 """
@@ -38,24 +38,27 @@ def _ms_per_step(step, actions: np.ndarray) -> float:
     return (time.perf_counter() - start) / len(actions) * 1000.0
 
 
-def step_times(task: str, cameras: bool, steps: int) -> dict[str, float]:
+def step_times(task: str, cameras: bool, steps: int, rounds: int = 3) -> dict[str, float]:
+    """ms/step of stock, fast and floor, each the fastest of ``rounds`` runs taken in turn (the
+    minimum is what the code costs; a busy machine only adds to it, and to all three alike)."""
     actions = _actions(steps)
-    out = {}
-    for name, fast in (("stock", False), ("fast", True)):
-        env = make_env(task, cameras=cameras, fast=fast)
-        env.reset(seed=0)
-        out[name] = _ms_per_step(env.step, actions)
-        if fast:
-            sim = env.env.sim
-            model, data = sim.model._model, sim.data._data
-            substeps = int(env.env.control_timestep / env.env.model_timestep)
+    envs = {name: make_env(task, cameras=cameras, fast=fast) for name, fast in (("stock", False), ("fast", True))}
+    sim = envs["fast"].env.sim
+    model, data = sim.model._model, sim.data._data
+    substeps = int(envs["fast"].env.control_timestep / envs["fast"].env.model_timestep)
 
-            def bare(_action: np.ndarray, model=model, data=data, substeps=substeps) -> None:
-                for _ in range(substeps):
-                    mujoco.mj_step(model, data)
+    def bare(_action: np.ndarray) -> None:
+        for _ in range(substeps):
+            mujoco.mj_step(model, data)
 
+    out: dict[str, float] = {}
+    for _ in range(rounds):
+        for name, env in envs.items():
             env.reset(seed=0)
-            out["floor"] = _ms_per_step(bare, actions)
+            out[name] = min(out.get(name, np.inf), _ms_per_step(env.step, actions))
+        envs["fast"].reset(seed=0)
+        out["floor"] = min(out.get("floor", np.inf), _ms_per_step(bare, actions))
+    for env in envs.values():
         env.close()
     return out
 
@@ -99,12 +102,13 @@ def main() -> None:
     parser.add_argument("--eval-n", type=int, default=20, help="rollouts per evaluation row (0: skip)")
     parser.add_argument("--no-experts", action="store_true", help="skip the expert table")
     parser.add_argument("--tasks", nargs="+", default=["can", "square", "threading", "coffee"])
+    parser.add_argument("--rounds", type=int, default=3, help="step timings: the fastest of this many runs")
     args = parser.parse_args()
     print("| task | cameras | stock ms/step | fast ms/step | floor ms/step | stock/fast | fast/floor |")
     print("|---|---|---|---|---|---|---|")
     for task in args.tasks:
         for cameras in (False, True):
-            t = step_times(task, cameras, args.steps if not cameras else args.steps // 3)
+            t = step_times(task, cameras, args.steps if not cameras else args.steps // 3, args.rounds)
             print(f"| {task} | {'2 x 84x84' if cameras else 'none'} | {t['stock']:.2f} | {t['fast']:.2f} | "
                   f"{t['floor']:.2f} | {t['stock'] / t['fast']:.2f} | {t['fast'] / t['floor']:.2f} |", flush=True)
     if args.eval_n:

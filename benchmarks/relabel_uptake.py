@@ -9,7 +9,10 @@ relabeled states of its own seed (data it trained on) and of the other seeds (un
 
     .venv/bin/python benchmarks/relabel_uptake.py runs/exp/table1_can --task can \
         --relabel interact_long__relabel_embedded_onedim_original_basic_s0.2 \
-        --method bc-self-imitation --method olaf-long-feedback
+        --method bc-self-imitation --method olaf-long-feedback [--epochs 10 20]
+
+With ``--epochs``, each method is scored at each of those epochs' checkpoints (uptake against the
+training budget) instead of at its selected checkpoint.
 """
 
 from __future__ import annotations
@@ -63,6 +66,7 @@ def main() -> None:
     parser.add_argument("--task", default="can")
     parser.add_argument("--relabel", required=True, help="the relabeled dataset's key (file stem)")
     parser.add_argument("--method", action="append", required=True, help="method folder (slug), repeat")
+    parser.add_argument("--epochs", type=int, nargs="+", help="score these epochs' checkpoints, not the selected one")
     args = parser.parse_args()
     root = Path(args.results) / args.task
     seeds = sorted(p.name for p in root.glob("seed*")
@@ -71,7 +75,13 @@ def main() -> None:
     for seed in seeds:
         policies[(seed, "pretrained")] = load_policy(root / seed / "pretrain" / "policy")[0]
         for method in args.method:
-            policies[(seed, method)] = load_policy(best_checkpoint(root / seed / method))[0]
+            for epoch in args.epochs or [None]:
+                run = root / seed / method
+                path = best_checkpoint(run) if epoch is None else run / f"epoch_{epoch}.pt"
+                if not path.exists():
+                    parser.error(f"{path} does not exist (the run saved epochs "
+                                 f"{sorted(int(p.stem[6:]) for p in run.glob('epoch_*.pt'))})")
+                policies[(seed, method if epoch is None else f"{method} @ epoch {epoch}")] = load_policy(path)[0]
     config = next(iter(policies.values())).config
     steps = {seed: relabeled_steps(root / seed / f"{args.relabel}.hdf5", config.obs_keys, config.history)
              for seed in seeds}
@@ -80,7 +90,8 @@ def main() -> None:
           f"relabels scores {target:.3f}, one that keeps the robot's action 0\n")
     print("| policy | along the correction (mean ± std over seeds) | share of the correction |")
     print("|---|---|---|")
-    for name in ["pretrained", *args.method]:
+    names = [m if e is None else f"{m} @ epoch {e}" for m in args.method for e in args.epochs or [None]]
+    for name in ["pretrained", *names]:
         own = [uptake(policies[(s, name)], *steps[s]) for s in seeds]
         print(f"| {name} | {np.mean(own):+.3f} ± {np.std(own):.3f} | {np.mean(own) / target:.0%} |")
 
