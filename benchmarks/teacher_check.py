@@ -46,13 +46,12 @@ LABELS = ("action", "nearest")  # the reference's action, or the paper's candida
 
 
 def reference_expert(env: TaskEnv, reference: str, seed: int = 0) -> ScriptedExpert:
-    if reference == "plan":
-        return make_expert(env, seed=seed)
-    if env.name != "can":
-        sys.exit(f"no Markov teacher for {env.name} yet (only can)")
-    from olaf.envs.can import CanTeacher
+    from olaf.errors import OlafError
 
-    return CanTeacher(env, seed=seed)
+    try:
+        return make_expert(env, seed=seed, reference=reference)
+    except OlafError as error:
+        sys.exit(str(error))
 
 
 def restore(env: TaskEnv, first: np.ndarray, state: np.ndarray, t: int) -> None:
