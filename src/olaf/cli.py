@@ -418,7 +418,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--wrong-rate", type=float, default=0.0, help="share of corrections in the wrong direction")
     p.add_argument("--reference", default="plan", choices=("plan", "teacher", "auto"),
                    help="with the simulated user: whose action it corrects toward, the task's plan expert kept in "
-                        "step (default), its Markov teacher, or auto (the teacher where the task has one)")
+                        "step (default), its Markov teacher, or auto (the teacher where the task has one that "
+                        "passed its check)")
     p.add_argument("--readback", default="embedded",
                    help="with --user keyboard: the critic that says back what it made of each correction "
                         "before it is used (none: off)")

@@ -39,11 +39,13 @@ def test_no_stop_for_an_expert_that_succeeds(task: str) -> None:
     env.close()
 
 
-def test_auto_reference_is_the_teacher_where_a_task_has_one() -> None:
+def test_auto_reference_is_the_teacher_where_a_task_has_a_checked_one() -> None:
+    from olaf.envs import CHECKED_TEACHERS, TEACHERS
     from olaf.envs.can import CanTeacher
-    from olaf.envs.square import SquareTeacher
 
-    for task, teacher in (("can", CanTeacher), ("square", SquareTeacher), ("threading", None)):
+    assert set(CHECKED_TEACHERS) <= set(TEACHERS) and "square" in TEACHERS and "square" not in CHECKED_TEACHERS
+    # Square's teacher exists but failed its check: auto keeps the plan there
+    for task, teacher in (("can", CanTeacher), ("square", None), ("threading", None)):
         env = make_env(task)
         user = SimulatedUser(SimulatedUserConfig(reference="auto"))
         user.reset(env, seed=0)

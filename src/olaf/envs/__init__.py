@@ -39,6 +39,10 @@ TEACHERS = Registry(
         "square": "olaf.envs.square:SquareTeacher",
     },
 )
+# Teachers that passed the soundness check (benchmarks/teacher_check.py: their labels on every
+# robot step of the development seeds' interactions, retrained, must beat BC): ``auto`` uses only
+# these. Square's fails it (benchmarks/RESULTS.md), so ``auto`` keeps Square's plan expert.
+CHECKED_TEACHERS = ("can",)
 
 
 def make_env(task: str | EnvConfig, **overrides: Any) -> TaskEnv:

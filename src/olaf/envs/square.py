@@ -221,6 +221,10 @@ class SquareTeacher(SquareExpert):
     nut is relative to the peg, and how far it is turned from fitting), and the action servos
     straight toward the next waypoint that makes sense from there, without the plan's history
     (its once-per-carry turn goal, its timed closing and lowering).
+
+    It drives well (10/10 from reset) but does not yet pass the soundness check Can's teacher
+    passes: BC retrained on its labels of every robot step falls below BC (benchmarks/RESULTS.md,
+    four versions), so ``reference="auto"`` does not use it (``olaf.envs.CHECKED_TEACHERS``).
     """
 
     hover = 0.08  # metres above the handle where a far gripper travels
@@ -229,8 +233,12 @@ class SquareTeacher(SquareExpert):
     aligned = 0.01  # horizontal error (m) within which the gripper may close on the handle
     low = 0.015  # height above the handle (m) within which the gripper may close
     closed_empty = 0.01  # finger gap (m) below which a closed gripper holds nothing
-    turn_ok = 0.1  # gripper yaw error (rad) within which it may go down onto the handle
+    turn_ok = 0.3  # gripper yaw error (rad) within which it may go down onto the handle and close
+    # (measured: the teacher grasps 8/8 episodes with its yaw target off by 0.25 rad, 7/8 by 0.35)
     far_from_peg = 0.05  # nut-peg horizontal distance (m) beyond which a low nut is lifted straight up
+    hold_height = 0.04  # height above the handle (m) a wrongly turned gripper stays at while it turns
+    firm_grip = 0.04  # finger gap (m) below which a grip on the handle is firm enough to lift (closing
+    # fingers touch the handle at ~0.05-0.07 m: the plan closes for 15 steps before lifting)
 
     def sync(self) -> None:
         """Nothing to do: the phase is read off the state at every step."""
@@ -240,7 +248,7 @@ class SquareTeacher(SquareExpert):
         nut, peg, eef = env.nut_pos, env.peg_pos, env.eef_pos
         if env.is_success():
             return self._phase("retreat", self.servo(eef + [0, 0, 0.05], None, OPEN, jitter=False))
-        if env.holding():
+        if env.holding() and (env.gripper_opening < self.firm_grip or nut[2] > env.table_z + 0.03):
             to_peg = float(np.linalg.norm((nut - peg)[:2]))
             lowering = eef[2] < self.carry_height - 0.02
             tol, turn_tol = (0.012, 0.1) if lowering else (0.006, 0.05)
@@ -265,9 +273,9 @@ class SquareTeacher(SquareExpert):
                 return self._phase("descend", self.servo(handle + [0, 0, self.grasp_height], yaw, OPEN, jitter=False))
             return self._phase("close", self.servo(handle + [0, 0, self.grasp_height], yaw, CLOSE, jitter=False))
         share = float(np.clip((offset - self.aligned) / self.funnel, 0.0, 1.0))
-        if self.yaw_error(yaw) > self.turn_ok:
-            share = max(share, 0.5)  # turn before going all the way down
         goal = handle + [0, 0, self.grasp_height + share * (self.hover - self.grasp_height)]
+        if self.yaw_error(yaw) > self.turn_ok:  # turned wrong: turn where it is, no lower (and no higher)
+            goal[2] = max(goal[2], min(eef[2], handle[2] + self.hold_height))
         phase = "approach" if share > 0.5 else "descend"
         return self._phase(phase, self.servo(goal, yaw, OPEN, max_speed=1.0 if share > 0.5 else 0.6))
 

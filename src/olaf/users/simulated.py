@@ -36,7 +36,7 @@ class SimulatedUserConfig:
     feedback: str = "long"
     # whose action is the reference: "plan" (the task's scripted state machine kept in step with
     # the robot), "teacher" (its Markov teacher: the same waypoints chosen from the state alone)
-    # or "auto" (the teacher where the task has one, else the plan)
+    # or "auto" (the teacher where the task has a checked one, else the plan)
     reference: str = "plan"
     delay_steps: tuple[int, int] = (20, 40)  # 1-2 s at 20 Hz
     vague_rate: float = 0.0
@@ -65,11 +65,12 @@ class SimulatedUserConfig:
 
 
 def reference_for(env: TaskEnv, reference: str) -> str:
-    """The reference a task gets: ``auto`` is the Markov teacher where the task has one."""
-    from olaf.envs import TEACHERS
+    """The reference a task gets: ``auto`` is the Markov teacher where the task has one that passed
+    its soundness check (``olaf.envs.CHECKED_TEACHERS``), the plan expert elsewhere."""
+    from olaf.envs import CHECKED_TEACHERS
 
     if reference == "auto":
-        return "teacher" if env.name in TEACHERS else "plan"
+        return "teacher" if env.name in CHECKED_TEACHERS else "plan"
     return reference
 
 
