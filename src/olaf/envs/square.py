@@ -234,7 +234,8 @@ class SquareTeacher(SquareExpert):
     low = 0.015  # height above the handle (m) within which the gripper may close
     closed_empty = 0.01  # finger gap (m) below which a closed gripper holds nothing
     turn_ok = 0.3  # gripper yaw error (rad) within which it may go down onto the handle and close
-    # (measured: the teacher grasps 8/8 episodes with its yaw target off by 0.25 rad, 7/8 by 0.35)
+    # (benchmarks/square_grasp_yaw.py: the teacher grasps and places 8/8 with its yaw target off by
+    # up to 0.35 rad, 3/8 at 0.5)
     far_from_peg = 0.05  # nut-peg horizontal distance (m) beyond which a low nut is lifted straight up
     hold_height = 0.04  # height above the handle (m) a wrongly turned gripper stays at while it turns
     firm_grip = 0.04  # finger gap (m) below which a grip on the handle is firm enough to lift (closing
