@@ -45,16 +45,20 @@ def test_expert_config_rejects_bad_values() -> None:
         ExpertConfig(jitter=-0.1)
 
 
-def _teacher_at_grasp_height(env):
-    """Drive Can's teacher from reset until it starts closing around the can (the gripper open)."""
+def _teacher_until_it_closes(env, seed: int):
+    """Drive the task's teacher from reset until it starts closing on the object (the gripper open)."""
     teacher = make_expert(env, reference="teacher")
-    env.reset(seed=3)
+    env.reset(seed=seed)
     for _ in range(200):
         action = teacher.act()
         if teacher.phase == "close":
             return teacher
         env.step(action)
-    raise AssertionError("the teacher never reached the can")
+    raise AssertionError(f"the {env.name} teacher never reached the object")
+
+
+def _teacher_at_grasp_height(env):
+    return _teacher_until_it_closes(env, seed=3)
 
 
 def test_teacher_drives_can_from_reset() -> None:
@@ -96,23 +100,11 @@ def test_teacher_comes_straight_down_over_the_can_but_not_beside_it() -> None:
     env.close()
 
 
-def _square_teacher_at_the_handle(env):
-    """Drive Square's teacher from reset until it starts closing on the handle."""
-    teacher = make_expert(env, reference="teacher")
-    env.reset(seed=0)
-    for _ in range(200):
-        action = teacher.act()
-        if teacher.phase == "close":
-            return teacher
-        env.step(action)
-    raise AssertionError("the teacher never reached the handle")
-
-
 def test_square_teacher_drives_from_reset_and_labels_without_history() -> None:
     env = make_env("square")
     episode = run_expert_episode(env, make_expert(env, reference="teacher"), seed=0)
     assert episode.attrs["success"]
-    teacher = _square_teacher_at_the_handle(env)
+    teacher = _teacher_until_it_closes(env, seed=0)
     state = env.get_state()
     fresh = make_expert(env, reference="teacher").act()
     assert np.array_equal(teacher.act(), fresh) and fresh[6] > 0  # at the handle, open: close it
