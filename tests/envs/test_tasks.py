@@ -119,3 +119,23 @@ def test_every_stage_has_words_for_corrections(task: str) -> None:
     assert set(cls.stage_goals) == set(cls.stages)
     assert all(obj and purpose for obj, purpose in cls.stage_goals.values())
     assert cls.object_noun
+
+
+@pytest.mark.parametrize("task", ["can", "square", "threading", "coffee"])
+def test_is_grasping_is_robosuites_check_grasp(task: str) -> None:
+    """olaf's vectorised grasp check says what robosuite's ``_check_grasp`` says, at every step of
+    an expert episode (approach, grasp, carry, release) and of random flailing."""
+    env = make_env(task)
+    expert = make_expert(env)
+    env.reset(seed=0)
+    answers = []
+    rng = np.random.default_rng(0)
+    for t in range(240):
+        action = expert.act() if t < 200 else rng.uniform(-1, 1, size=7)
+        env.step(action)
+        ours = env.is_grasping(env.grasp_object)
+        theirs = bool(env.env._check_grasp(gripper=env.env.robots[0].gripper, object_geoms=env.grasp_object))
+        assert ours == theirs, f"step {t}"
+        answers.append(ours)
+    assert any(answers) and not all(answers)  # both answers were exercised
+    env.close()

@@ -112,6 +112,7 @@ class TaskEnv(ABC):
         self.horizon = self.config.horizon or self.default_horizon
         self._kwargs = self._robosuite_kwargs()
         self.env = self._build(self._kwargs)
+        self._grasp_cache: dict[int, tuple] = {}  # object -> geom ids for is_grasping
         self._step = self.env.step
         if self.config.fast:
             from olaf.envs.fast import FastStepper
@@ -270,7 +271,41 @@ class TaskEnv(ABC):
         return float(qpos[0] - qpos[1])
 
     def is_grasping(self, object_geoms: Any) -> bool:
-        return bool(self.env._check_grasp(gripper=self.env.robots[0].gripper, object_geoms=object_geoms))
+        """robosuite's ``_check_grasp`` for the robot's gripper (some geom of each finger pad touches a
+        geom of the object), on contact geom ids with lookup tables instead of its per-contact loop
+        over names; ``tests/envs/test_tasks.py`` checks it against robosuite's along episodes."""
+        arms, objects = self._grasp_masks(object_geoms)
+        data = self.env.sim.data._data
+        if data.ncon == 0:
+            return False
+        geom1, geom2 = data.contact.geom1, data.contact.geom2
+        obj1, obj2 = objects[geom1], objects[geom2]
+        return any(all(((pad[geom1] & obj2) | (pad[geom2] & obj1)).any() for pad in pads) for pads in arms)
+
+    def _grasp_masks(self, object_geoms: Any) -> tuple[list[list[np.ndarray]], np.ndarray]:
+        """(per gripper, a geom-id mask of each finger pad; the object's geom-id mask), built once per
+        object (the model outlives resets: hard_reset=False)."""
+        import mujoco
+
+        key = id(object_geoms)
+        if key not in self._grasp_cache:
+            model = self.env.sim.model._model
+
+            def mask(names: Any) -> np.ndarray:
+                out = np.zeros(model.ngeom, dtype=bool)
+                for name in [names] if isinstance(names, str) else names:
+                    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
+                    if i >= 0:
+                        out[i] = True
+                return out
+
+            names = getattr(object_geoms, "contact_geoms", object_geoms)
+            grippers = self.env.robots[0].gripper
+            grippers = grippers.values() if isinstance(grippers, dict) else [grippers]
+            arms = [[mask(g.important_geoms[pad]) for pad in ("left_fingerpad", "right_fingerpad")] for g in grippers]
+            self._grasp_cache[key] = (arms, mask(names), object_geoms)  # kept alive: its id stays its own
+        arms, objects, _ = self._grasp_cache[key]
+        return arms, objects
 
     @property
     @abstractmethod
