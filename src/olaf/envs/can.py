@@ -8,7 +8,7 @@ import numpy as np
 
 from olaf.envs import geometry
 from olaf.envs.base import PretrainDefaults, TaskEnv, cm
-from olaf.envs.expert import CLOSE, OPEN, ScriptedExpert
+from olaf.envs.expert import CLOSE, OPEN, MarkovTeacher, ScriptedExpert
 
 
 class PickPlaceCan(TaskEnv):
@@ -152,7 +152,7 @@ class CanExpert(ScriptedExpert):
         return self.servo(goal, geometry.yaw_of(env.eef_mat), OPEN)
 
 
-class CanTeacher(CanExpert):
+class CanTeacher(MarkovTeacher, CanExpert):
     """The same waypoints as :class:`CanExpert`, chosen from the state alone (a Markov teacher).
 
     The plan expert is a state machine: its action depends on the phase its own history put it
@@ -174,9 +174,6 @@ class CanTeacher(CanExpert):
     closed_empty = 0.01  # finger gap (m) below which a closed gripper holds nothing
     drop_height = 0.12  # metres above the target where the can is let go
     near_target = 0.06  # horizontal distance (m) from the target within which a held can is lowered
-
-    def sync(self) -> None:
-        """Nothing to do: the phase is read off the state at every step."""
 
     def policy(self) -> np.ndarray:
         env: PickPlaceCan = self.env  # type: ignore[assignment]
@@ -208,8 +205,3 @@ class CanTeacher(CanExpert):
         goal = np.array([can[0], can[1], can[2] + self.grasp_height + share * (self.hover - self.grasp_height)])
         phase = "approach" if share > 0.5 else "descend"
         return self._phase(phase, self.servo(goal, yaw, OPEN, max_speed=1.0 if share > 0.5 else 0.6))
-
-    def _phase(self, phase: str, action: np.ndarray) -> np.ndarray:
-        if phase != self.phase:
-            self.phase, self.phase_steps = phase, 0
-        return action

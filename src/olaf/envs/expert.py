@@ -134,3 +134,21 @@ class ScriptedExpert(ABC):
         period = 2 * math.pi / math.lcm(symmetry, 2)
         current = geometry.yaw_of(self.env.eef_mat)
         return current + geometry.wrap_angle(yaw - current, period)
+
+
+class MarkovTeacher:
+    """Mixin for a task expert that reads its phase off the state at every step (a Markov teacher:
+    ``CanTeacher``, ``SquareTeacher``): nothing to sync, and :meth:`_phase` names the phase an
+    action belongs to (restarting ``phase_steps`` when it changes) so the simulated user and its
+    mistake detector read it as they read the plan's."""
+
+    phase: str
+    phase_steps: int
+
+    def sync(self) -> None:
+        """Nothing to do: the phase is read off the state at every step."""
+
+    def _phase(self, phase: str, action: np.ndarray) -> np.ndarray:
+        if phase != self.phase:
+            self.phase, self.phase_steps = phase, 0
+        return action

@@ -126,9 +126,9 @@ class FastStepper:
         """What stays fixed between policy steps: the arm's goal, gains and index arrays, and the
         gripper's clipped command (SimpleGripController's output depends only on its goal)."""
         arm, gripper = self.arm, self.gripper
-        self.arm_args = (np.asarray(arm.qpos_index, dtype=np.int64), np.asarray(arm.qvel_index, dtype=np.int64),
-                         np.asarray(arm.goal_pos, dtype=np.float64), np.asarray(arm.goal_ori, dtype=np.float64),
-                         np.asarray(arm.kp, dtype=np.float64), np.asarray(arm.kd, dtype=np.float64),
+        arm_args = (np.asarray(arm.qpos_index, dtype=np.int64), np.asarray(arm.qvel_index, dtype=np.int64),
+                    np.asarray(arm.goal_pos, dtype=np.float64), np.asarray(arm.goal_ori, dtype=np.float64),
+                    np.asarray(arm.kp, dtype=np.float64), np.asarray(arm.kd, dtype=np.float64),
                          np.asarray(arm.initial_joint, dtype=np.float64))
         self.gripper_ctrl = None
         if gripper is not None and gripper.goal_qvel is not None:
@@ -144,7 +144,7 @@ class FastStepper:
         # the tasks are built with hard_reset=False)
         self.substep_args = (self.site_xpos, self.site_xmat, self.ref_site, self.center_site, self.jacp, self.jacr,
                              self.center_jacp, self.center_jacr, self.qpos, self.qvel, self.full_mass, self.qfrc_bias,
-                             *self.arm_args, d.ctrl, self.arm_idx, np.asarray(low, dtype=np.float64),
+                             *arm_args, d.ctrl, self.arm_idx, np.asarray(low, dtype=np.float64),
                              np.asarray(high, dtype=np.float64), grip_idx, grip_ctrl)
 
     def _control(self) -> None:

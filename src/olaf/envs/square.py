@@ -9,7 +9,7 @@ import numpy as np
 
 from olaf.envs import geometry
 from olaf.envs.base import PretrainDefaults, TaskEnv, cm, deg
-from olaf.envs.expert import CLOSE, OPEN, ScriptedExpert
+from olaf.envs.expert import CLOSE, OPEN, MarkovTeacher, ScriptedExpert
 
 
 class NutAssemblySquare(TaskEnv):
@@ -213,7 +213,7 @@ class SquareExpert(ScriptedExpert):
         return self.servo(env.eef_pos + [0, 0, 0.05], None, OPEN, jitter=False)
 
 
-class SquareTeacher(SquareExpert):
+class SquareTeacher(MarkovTeacher, SquareExpert):
     """The same waypoints as :class:`SquareExpert`, chosen from the state alone (a Markov teacher).
 
     As :class:`olaf.envs.can.CanTeacher` is to the Can plan: the phase is read off the scene at
@@ -240,9 +240,6 @@ class SquareTeacher(SquareExpert):
     hold_height = 0.04  # height above the handle (m) a wrongly turned gripper stays at while it turns
     firm_grip = 0.04  # finger gap (m) below which a grip on the handle is firm enough to lift (closing
     # fingers touch the handle at ~0.05-0.07 m: the plan closes for 15 steps before lifting)
-
-    def sync(self) -> None:
-        """Nothing to do: the phase is read off the state at every step."""
 
     def policy(self) -> np.ndarray:
         env: NutAssemblySquare = self.env  # type: ignore[assignment]
@@ -287,8 +284,3 @@ class SquareTeacher(SquareExpert):
         goal = env.peg_pos + geometry.rot_z(turn) @ (env.eef_pos - env.nut_pos)
         goal[2] = height
         return goal, gripper_yaw
-
-    def _phase(self, phase: str, action: np.ndarray) -> np.ndarray:
-        if phase != self.phase:
-            self.phase, self.phase_steps = phase, 0
-        return action
