@@ -129,7 +129,7 @@ class FastStepper:
         arm_args = (np.asarray(arm.qpos_index, dtype=np.int64), np.asarray(arm.qvel_index, dtype=np.int64),
                     np.asarray(arm.goal_pos, dtype=np.float64), np.asarray(arm.goal_ori, dtype=np.float64),
                     np.asarray(arm.kp, dtype=np.float64), np.asarray(arm.kd, dtype=np.float64),
-                         np.asarray(arm.initial_joint, dtype=np.float64))
+                    np.asarray(arm.initial_joint, dtype=np.float64))
         self.gripper_ctrl = None
         if gripper is not None and gripper.goal_qvel is not None:
             bias, weight = self.gripper_scale
