@@ -27,24 +27,31 @@ from olaf.pretrain import pretrain
 HELDOUT = Path(__file__).resolve().parents[1] / "tests" / "critic"
 
 
-def heldout(readers: list[str]) -> None:
+def heldout(readers: list[str], heads: list[Path] | None = None) -> None:
     import numpy as np
 
     from olaf.critic.grounded import KeywordReader
     from olaf.critic.scene import Scene
 
-    sets = {name: json.loads((HELDOUT / f"{name}.json").read_text()) for name in ("heldout_v2", "heldout_v1")}
+    sets = {name: json.loads((HELDOUT / f"{name}.json").read_text())
+            for name in ("heldout_v3", "heldout_v2", "heldout_v1")}
     scene = Scene(robot_pos=np.zeros(3), robot_yaw=0.0)
-    print("\n### Hand-written held-out corrections (v2: written apart from corpus and phrase book; v1: the "
-          "first set, not apart)\n")
+    print("\n### Hand-written held-out corrections (v3, v2: written apart from corpus and phrase book, v3 "
+          "weighted to the gripper; v1: the first set, not apart)\n")
     print("| set | reader | gripper | motion | both | s / correction |")
     print("|---|---|---|---|---|---|")
-    for (set_name, rows), name in itertools.product(sets.items(), readers):
+    from olaf.critic.embedded import HEADS_PATH
+
+    variants = [(name, path) for name in readers
+                for path in ((heads or [HEADS_PATH]) if name == "embedded" else [None])]
+    for (set_name, rows), (name, path) in itertools.product(sets.items(), variants):
         if name == "embedded":
             from olaf.critic.embedded import EmbeddedReader, LanguageModel
 
             LanguageModel.get()
-            reader = EmbeddedReader()
+            reader = EmbeddedReader(path)
+            if heads:
+                name = f"embedded ({path.name})"
         elif name == "keyword":
             reader = KeywordReader()
         else:
@@ -55,7 +62,7 @@ def heldout(readers: list[str]) -> None:
         g = np.mean([i.gripper == grip for i, grip, _ in results])
         m = np.mean([i.motion == motion for i, _, motion in results])
         b = np.mean([i.gripper == grip and i.motion == motion for i, grip, motion in results])
-        print(f"| {set_name} ({len(rows)}) | {name} | {g:.0%} | {m:.0%} | {b:.0%} | {seconds:.3f} |")
+        print(f"| {set_name} ({len(rows)}) | {name} | {g:.1%} | {m:.1%} | {b:.1%} | {seconds:.3f} |")
 
 
 def main() -> None:
@@ -66,13 +73,14 @@ def main() -> None:
     parser.add_argument("--root", default="runs/pretrained")
     parser.add_argument("--out", default="runs/critic_bench")
     parser.add_argument("--heldout-only", action="store_true", help="only the hand-written held-out sets")
+    parser.add_argument("--heads", nargs="+", type=Path, help="embedded heads files to compare (default: shipped)")
     parser.add_argument("--vague-rate", type=float, default=0.0, help="simulated user: share of vague corrections")
     parser.add_argument("--wrong-rate", type=float, default=0.0,
                         help="simulated user: share of corrections that name the opposite direction")
     args = parser.parse_args()
     summary = []
     if args.heldout_only:
-        return heldout(args.critics)
+        return heldout(args.critics, args.heads)
     for task in args.tasks:
         folder = Path(args.root) / task / "seed0"
         if not (folder / "policy" / "last.pt").exists():
@@ -97,7 +105,7 @@ def main() -> None:
             if report.load_seconds:
                 print(f"\n{report.critic}: model load {report.load_seconds:.1f} s (once per process)")
         summary.append((task, reports))
-    heldout(args.critics)
+    heldout(args.critics, args.heads)
     user = "" if not (args.vague_rate or args.wrong_rate) else f"_v{args.vague_rate:g}_w{args.wrong_rate:g}"
     out = Path(args.out) / f"report{user}.json"
     out.write_text(json.dumps({t: [r.to_dict() for r in rs] for t, rs in summary}, indent=1))

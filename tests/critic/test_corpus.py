@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ast
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -14,6 +15,7 @@ from olaf.critic.intent import GRIPPERS, MOTIONS
 
 HERE = Path(__file__).parent
 HELDOUT = json.loads((HERE / "heldout_v2.json").read_text())
+HELDOUT_V3 = json.loads((HERE / "heldout_v3.json").read_text())  # weighted to the gripper
 HELDOUT_V1 = json.loads((HERE / "heldout_v1.json").read_text())
 TRAIN_N, TRAIN_SEED = 6000, 0  # what `python -m olaf.critic.embedded train` fits the heads on
 
@@ -77,16 +79,40 @@ def test_recognizer_accepts_everything_the_grammar_produces() -> None:
     assert not corpus.producible("Move left so you can pinch the cup.", pattern)
 
 
-def test_heldout_set_is_apart_from_both_grammars() -> None:
-    assert len(HELDOUT) >= 100 and len({t for t, _, _ in HELDOUT}) == len(HELDOUT)
-    assert all(g in GRIPPERS and m in MOTIONS for _, g, m in HELDOUT)
+@pytest.mark.parametrize("rows", [HELDOUT, HELDOUT_V3], ids=["v2", "v3"])
+def test_heldout_set_is_apart_from_both_grammars(rows) -> None:
+    assert len(rows) >= 90 and len({t for t, _, _ in rows}) == len(rows)
+    assert all(g in GRIPPERS and m in MOTIONS for _, g, m in rows)
     pattern = corpus.recognizer()
     nouns = separation.Nouns(separation.task_vocabulary()[0] | set(corpus.OBJECTS))
     book = separation.phrasebook_sentences(nouns)
     templates = [separation.template_pattern(t) for t in separation.templates()]
-    for text, _, _ in HELDOUT:
+    for text, _, _ in rows:
         assert not corpus.producible(text, pattern), text
         assert nouns(text) not in book, text
         assert not any(t.fullmatch(separation.normalize(text)) for t in templates), text
-    # The first held-out set was not: a phrase-book sentence and a corpus sentence in it.
-    assert any(nouns(t) in book for t, _, _ in HELDOUT_V1)
+
+
+def test_the_first_heldout_set_was_not_apart() -> None:
+    """A phrase-book sentence and corpus sentences are in it: it is kept for comparison only."""
+    nouns = separation.Nouns(separation.task_vocabulary()[0] | set(corpus.OBJECTS))
+    assert any(nouns(t) in separation.phrasebook_sentences(nouns) for t, _, _ in HELDOUT_V1)
+    assert any(corpus.producible(t) for t, _, _ in HELDOUT_V1)
+
+
+def test_heldout_sets_share_no_sentence() -> None:
+    texts = [separation.normalize(t) for rows in (HELDOUT_V1, HELDOUT, HELDOUT_V3) for t, _, _ in rows]
+    assert len(set(texts)) == len(texts)
+
+
+@pytest.mark.parametrize("verb", ["open", "close", "release", "let go", "drop", "grab", "grasp", "hold", "shut",
+                                  "squeeze", "clamp", "loosen"])
+def test_no_gripper_verb_says_by_itself_which_way(verb: str) -> None:
+    """Each everyday gripper verb is in commands for both states (negated for one of them): the
+    first corpus had "close" only in "don't close" (open) and never "open" as a verb, so the word
+    alone decided the head's answer."""
+    pattern = re.compile(rf"\b{verb}\b")
+    labels = [i["gripper"] for t, i in corpus.generate(TRAIN_N, TRAIN_SEED) if pattern.search(t.lower())]
+    opened, closed = labels.count("open"), labels.count("close")
+    assert opened + closed >= 50, (verb, opened, closed)
+    assert min(opened, closed) >= 0.2 * (opened + closed), (verb, opened, closed)

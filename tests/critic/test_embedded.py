@@ -15,7 +15,9 @@ from olaf.critic.intent import Intent, mentioned
 from olaf.critic.proposals import Proposal
 from olaf.critic.scene import Scene, parse_state_text, scene_from_state
 
-HELDOUT = json.loads((Path(__file__).parent / "heldout_v2.json").read_text())  # apart from corpus and phrase book
+HERE = Path(__file__).parent
+# apart from the corpus and the phrase book; v3 was written before the corpus's gripper verbs were balanced
+HELDOUT = {name: json.loads((HERE / f"heldout_{name}.json").read_text()) for name in ("v2", "v3")}
 
 
 @pytest.fixture(scope="module")
@@ -32,14 +34,20 @@ def test_model_is_the_pinned_file() -> None:
     assert _sha256(model_path()) == MODEL_SHA256
 
 
-def test_reads_hand_written_corrections_it_was_not_trained_on(reader: EmbeddedReader) -> None:
+# what RESULTS.md claims for the shipped heads (v2: 105, 101, 92 of 118; v3: 85, 83, 72 of 98),
+# as fractions floored to the percent
+CLAIMED = {"v2": (0.88, 0.85, 0.77), "v3": (0.86, 0.84, 0.73)}
+
+
+@pytest.mark.parametrize("name", ["v2", "v3"])
+def test_reads_hand_written_corrections_it_was_not_trained_on(reader: EmbeddedReader, name: str) -> None:
     scene = Scene(robot_pos=np.zeros(3), robot_yaw=0.0)
-    intents = [(reader.read(text, scene)[0], grip, motion) for text, grip, motion in HELDOUT]
+    intents = [(reader.read(text, scene)[0], grip, motion) for text, grip, motion in HELDOUT[name]]
     gripper = np.mean([i.gripper == g for i, g, _ in intents])
     motion = np.mean([i.motion == m for i, _, m in intents])
     both = np.mean([i.gripper == g and i.motion == m for i, g, m in intents])
-    # what RESULTS.md claims for these heads (84.7%, 86.4%, 74.6% of 118), floored to the percent
-    assert gripper >= 0.84 and motion >= 0.86 and both >= 0.74, (gripper, motion, both)
+    floor = CLAIMED[name]
+    assert gripper >= floor[0] and motion >= floor[1] and both >= floor[2], (gripper, motion, both)
 
 
 def test_reads_gripper_and_motion_together(reader: EmbeddedReader) -> None:

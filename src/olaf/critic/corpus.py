@@ -10,7 +10,11 @@ separation is a test (``tests/critic/test_corpus.py``): over a large sample, no 
 equals a phrase-book sentence up to the noun, matches a phrase-book template, or has a clause
 that opens with a phrase-book opener. Negations ("you're too far left" means go right) and
 distractor clauses that mention a place or direction the user does not ask for ("slide left so
-you end up above the cup" is *left*) are part of the grammar. Deterministic for a given seed.
+you end up above the cup" is *left*) are part of the grammar. The everyday gripper verbs ("open",
+"close", "release", "let go", "grab", "hold"...) each appear in commands for both gripper states
+(plain for one, negated for the other; ``tests/critic/test_corpus.py`` checks the balance), so
+that no verb alone decides the gripper head's answer; gripper commands may carry a reason ("grab
+it, you're right at the cup"). Deterministic for a given seed.
 """
 
 from __future__ import annotations
@@ -122,6 +126,36 @@ OPEN_VERBS = ["loosen", "unclench", "relax", "widen", "spread", "free", "slacken
 CLOSE_VERBS = ["clamp", "squeeze", "pinch", "clench", "grip", "seize", "shut", "close", "clasp"]
 NEGATED_OBJECTS = ["", " it", " the {obj}", " now", " here", " the claw", " the fingers", " that",
                    " anything", " so soon", " at this point", " the jaws", " on the {obj}"]
+# The everyday gripper verbs in both polarities, so that no verb's mere presence says which way the
+# gripper goes: "open" and "release" are in the open commands and, negated, in the close ones, and
+# "close" and "grab" the other way round. Their objects are the pronouns and hand nouns only.
+PLAIN_OPEN_VERBS = ["open", "release", "drop", "let go of"]
+PLAIN_CLOSE_VERBS = ["close", "grab", "grasp", "hold", "take hold of", "clamp down on"]
+PLAIN_OBJECTS = [" it", " that", " it now", " your claw", " your gripper", " it just yet", " it at all"]
+OPEN_ACTS = ["open the claw", "open the jaws", "open the fingers", "open your gripper", "open your claw",
+             "open your fingers", "release the claw", "release your grip", "release it", "let go",
+             "let it go", "let go of it", "let the {obj} go", "drop it", "let the {obj} fall", "let the {obj} drop",
+             "unclench the gripper", "loosen the gripper", "widen the gripper", "part the jaws", "open wide",
+             "set the {obj} free", "make the gripper open", "the gripper needs to open", "your hand must be empty",
+             "you should release it", "time to let go of it", "leave the gripper open"]
+CLOSE_ACTS = ["close the claw", "close the jaws", "close the fingers", "close your gripper", "close your hand",
+              "shut the gripper", "shut your hand", "grab it", "grasp it", "grip it", "take hold of it",
+              "clamp the {obj}", "squeeze the {obj}", "hold it", "hold the {obj}", "hang onto it",
+              "hold onto it", "clench the gripper", "tighten the gripper", "make the gripper shut",
+              "the gripper needs to close", "you should grab it", "time to grasp it", "shut the hand",
+              "leave the gripper shut", "close it back", "close it again", "shut the claw again"]
+KEEP_HANDS = ["claw", "jaws", "hand", "fingers"]
+OPEN_STATES = ["open", "wide open", "apart", "spread", "empty"]
+CLOSE_STATES = ["shut", "closed", "clamped", "tight", "locked"]
+# Why the gripper should be so: said after the command ("grab it, you're right at the cup").
+OPEN_REASONS = ["nothing is in the claw", "you're empty-handed", "you aren't at the {obj} yet",
+                "you're not above the {obj} yet", "it's where it belongs", "you're over the {obj} now",
+                "it has to come out", "there's nothing to {verb}", "the {obj} is in position",
+                "you'd only catch air", "that's the drop spot"]
+CLOSE_REASONS = ["you're holding the {obj}", "you have the {obj}", "the {obj} is in your claw",
+                 "it's still in your grip", "it will slip out", "it's about to fall", "you've got it",
+                 "you still have to {verb} the {obj}", "you're not done with the {obj}", "you're carrying it",
+                 "you're right at the {obj}", "it's between your fingers", "it'll tumble"]
 JOINS = [", ", "; ", " and ", ", then ", ". ", " - ", ", and "]
 
 
@@ -137,6 +171,27 @@ def _motion_clause(rng: random.Random, motion: str) -> str:
     if rng.random() < 0.5:
         return f"{verb}{hedge} {words}{purpose}"
     return f"{verb} {words}{hedge}{purpose}"
+
+
+def _gripper_clause(rng: random.Random, gripper: str) -> str:
+    """A command for the gripper state ``gripper``: negated for the other state, an everyday verb,
+    a state to keep, or one of the descriptive wordings."""
+    kind = rng.random()
+    if kind < 0.2:  # a negated command for the other gripper state
+        verbs = CLOSE_VERBS if gripper == "open" else OPEN_VERBS
+        what = rng.choice(NEGATED_OBJECTS).format(obj=rng.choice(OBJECTS))
+        return f"{rng.choice(NEGATIONS)} {rng.choice(verbs)}{what}"
+    if kind < 0.4:  # the same with an everyday verb
+        verbs = PLAIN_CLOSE_VERBS if gripper == "open" else PLAIN_OPEN_VERBS
+        return f"{rng.choice(NEGATIONS)} {rng.choice(verbs)}{rng.choice(PLAIN_OBJECTS)}"
+    if kind < 0.65:
+        return rng.choice(OPEN_ACTS if gripper == "open" else CLOSE_ACTS).format(obj=rng.choice(OBJECTS))
+    if kind < 0.8:
+        states = OPEN_STATES if gripper == "open" else CLOSE_STATES
+        return rng.choice(["keep the {hand} {state}", "keep your {hand} {state}", "stay {state}",
+                           "leave the {hand} {state}"]).format(hand=rng.choice(KEEP_HANDS),
+                                                                state=rng.choice(states))
+    return rng.choice(GRIP_OPEN if gripper == "open" else GRIP_CLOSE)
 
 
 def sample(rng: random.Random) -> tuple[str, dict]:
@@ -162,16 +217,15 @@ def sample(rng: random.Random) -> tuple[str, dict]:
         clauses.append(rng.choice(VAGUE))
     if 0.76 <= kind or (kind < 0.63 and rng.random() < 0.3):
         gripper = rng.choice(["open", "close"])
-        if rng.random() < 0.4:  # a negated command for the other gripper state
-            verbs = CLOSE_VERBS if gripper == "open" else OPEN_VERBS
-            what = rng.choice(NEGATED_OBJECTS).format(obj=rng.choice(OBJECTS))
-            clause = f"{rng.choice(NEGATIONS)} {rng.choice(verbs)}{what}"
-        else:
-            clause = rng.choice(GRIP_OPEN if gripper == "open" else GRIP_CLOSE)
+        clause = _gripper_clause(rng, gripper)
         if kind >= 0.76 and rng.random() < 0.5:  # gripper and a motion together
             motion = rng.choice(list(DIRECTION_WORDS))
             clauses.append(_motion_clause(rng, motion))
         clauses.insert(0 if rng.random() < 0.6 else len(clauses), clause)
+        if rng.random() < 0.25:  # a reason after the gripper command
+            reasons = OPEN_REASONS if gripper == "open" else CLOSE_REASONS
+            reason = rng.choice(reasons).format(obj=rng.choice(OBJECTS), verb=rng.choice(PURPOSE_VERBS))
+            clauses.insert(clauses.index(clause) + 1, reason)
     text = clauses[0]
     for clause in clauses[1:]:
         text += rng.choice(JOINS) + clause
@@ -210,11 +264,14 @@ def recognizer():
     too_far = f"you're {alt([w for words in TOO_FAR.values() for w in words])}"
     moves = alt(MOVE_VERBS)
     motion = f"(?:{turn}|{too_far}|{moves}{hedge} {directions}{purpose}|{moves} {directions}{hedge}{purpose})"
+    keep = (f"(?:keep the {alt(KEEP_HANDS)} |keep your {alt(KEEP_HANDS)} |stay |leave the {alt(KEEP_HANDS)} )"
+            f"{alt(OPEN_STATES + CLOSE_STATES)}")
     grip = (f"(?:{alt(GRIP_OPEN)}|{alt(GRIP_CLOSE)}|{alt(NEGATIONS)} {alt(OPEN_VERBS + CLOSE_VERBS)}"
-            f"{alt(NEGATED_OBJECTS, fill=True)})")
+            f"{alt(NEGATED_OBJECTS, fill=True)}|{alt(NEGATIONS)} {alt(PLAIN_OPEN_VERBS + PLAIN_CLOSE_VERBS)}"
+            f"{alt(PLAIN_OBJECTS)}|{alt(OPEN_ACTS + CLOSE_ACTS, fill=True)}|{keep})")
     clause = (f"(?:{motion}|{alt(URGING)}|{alt(TOWARD, fill=True)}|{alt(ROTATE, fill=True)}|"
-              f"{alt(DROPPED, fill=True)}|{alt(VAGUE)}|{grip})")
-    sentence = f"{alt(PREFIXES)}{clause}(?:{alt(JOINS)}{clause}){{0,2}}[.!]?"
+              f"{alt(DROPPED, fill=True)}|{alt(VAGUE)}|{grip}|{alt(OPEN_REASONS + CLOSE_REASONS, fill=True)})")
+    sentence = f"{alt(PREFIXES)}{clause}(?:{alt(JOINS)}{clause}){{0,3}}[.!]?"
     return re.compile(sentence)
 
 

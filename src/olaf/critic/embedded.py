@@ -102,13 +102,16 @@ class LanguageModel:
             cls._instance = cls()
         return cls._instance
 
-    def features(self, texts: list[str], head: str, batch: int = 32) -> np.ndarray:
+    def features(self, texts: list[str], head: str, batch: int = 32, progress: bool = False) -> np.ndarray:
         """(N, F) features for one head: the hidden states of LAYERS at the last token of that
         head's question, and the first of them averaged over the prompt."""
+        from tqdm import tqdm
+
         torch = self.torch
         rows = []
+        starts = range(0, len(texts), batch)
         with torch.inference_mode():
-            for i in range(0, len(texts), batch):
+            for i in tqdm(starts, desc=f"{head} features", unit="batch", disable=not progress):
                 prompts = [PROMPTS[head].format(text=t.strip().replace('"', "'")) for t in texts[i:i + batch]]
                 enc = self.tokenizer(prompts, return_tensors="pt", padding=True)
                 # logits only for the last position: the hidden states read are the same, the vocabulary
@@ -207,7 +210,7 @@ def train(out: Path = HEADS_PATH, n: int = 6000, seed: int = 0) -> dict:
     metrics: dict = {"n": n, "seed": seed, "model": MODEL_ID}
     params = {}
     for head, labels_of in HEAD_LABELS.items():
-        feats = lm.features(texts, head)
+        feats = lm.features(texts, head, progress=True)
         y = np.array([labels_of.index(i[head]) for _, i in corpus])
         mean, std = feats.mean(0), feats.std(0) + 1e-6
         x = ((feats - mean) / std).astype(np.float32)
