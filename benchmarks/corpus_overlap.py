@@ -42,7 +42,7 @@ def main() -> None:
     pattern = corpus.recognizer()
     print("\n| held-out set | corrections | producible by the corpus grammar | phrase-book sentences |")
     print("|---|---|---|---|")
-    for name in ("heldout_v1", "heldout_v2"):
+    for name in ("heldout_v1", "heldout_v2", "heldout_v3"):
         rows = json.loads((TESTS / f"{name}.json").read_text())
         producible = sum(corpus.producible(t, pattern) for t, _, _ in rows)
         in_book = sum(nouns(t) in book for t, _, _ in rows)
