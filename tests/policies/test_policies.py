@@ -189,8 +189,9 @@ def test_resume_may_change_speed_settings_but_not_the_run(can_demos: Path, tmp_p
     with pytest.raises(OlafError, match="differs from this run's config"):
         train(faster, tmp_path / "run", resume=True, progress=False)  # steps differ: another run
     (tmp_path / "run" / "config.json").write_text((tmp_path / "straight" / "config.json").read_text())
-    resumed = TrainConfig(data=[str(can_demos)], policy="mlp-gmm", epochs=2, steps_per_epoch=3, eval_workers=4,  # threads: see below
-                          threads=1)  # 2 threads are not bit-equal to 1 on every CPU (failed here 2026-12-17 at 5c9bf44)
+    # threads stay 1: 2 threads are not bit-equal to 1 on every CPU (this failed on 2026-12-17 at 5c9bf44)
+    resumed = TrainConfig(data=[str(can_demos)], policy="mlp-gmm", epochs=2, steps_per_epoch=3, eval_workers=4,
+                          threads=1)
     train(resumed, tmp_path / "run", resume=True, progress=False)  # only eval_workers differs
     a, _ = load_policy(tmp_path / "straight")
     b, _ = load_policy(tmp_path / "run")
