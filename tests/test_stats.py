@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from olaf.stats import mcnemar_exact, paired_bootstrap
+from olaf.stats import mcnemar_exact, paired_bootstrap, wilson_interval
 
 
 def test_the_interval_covers_a_known_difference_about_95_percent_of_the_time() -> None:
@@ -36,3 +36,28 @@ def test_mcnemar_on_hand_counts() -> None:
     assert mcnemar_exact(a, b) == pytest.approx(2 * 79 / 4096)
     with pytest.raises(ValueError, match="same"):
         paired_bootstrap(np.zeros((2, 3)), np.zeros((2, 4)))
+
+
+def test_wilson_interval_matches_the_textbook_values() -> None:
+    # 7 of 30 and 23 of 30 at 95% (z = 1.95996): the formula's values to 4 decimals.
+    assert wilson_interval(7, 30) == pytest.approx((0.1179, 0.4093), abs=1e-4)
+    assert wilson_interval(23, 30) == pytest.approx((0.5907, 0.8821), abs=1e-4)
+    low, high = wilson_interval(0, 30)
+    assert low == 0.0 and high == pytest.approx(0.1135, abs=1e-4)
+    assert wilson_interval(15, 30, level=0.5)[1] - wilson_interval(15, 30, level=0.5)[0] < 0.15
+
+
+def test_wilson_interval_covers_the_true_rate_about_95_percent_of_the_time() -> None:
+    rng = np.random.default_rng(0)
+    hits = 0
+    for rate in np.linspace(0.1, 0.9, 9):
+        for successes in rng.binomial(30, rate, size=200):
+            low, high = wilson_interval(int(successes), 30)
+            hits += low <= rate <= high
+    assert 0.92 * 1800 <= hits <= 0.98 * 1800
+
+
+@pytest.mark.parametrize("successes, n, level", [(-1, 30, 0.95), (31, 30, 0.95), (0, 0, 0.95), (3, 30, 1.0)])
+def test_wilson_interval_refuses_bad_input(successes: int, n: int, level: float) -> None:
+    with pytest.raises(ValueError):
+        wilson_interval(successes, n, level)

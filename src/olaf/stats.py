@@ -4,7 +4,8 @@ Methods compared on the same pipeline seeds (same pretrained policy and interact
 same evaluation rollout seeds give paired 0/1 outcomes ``(seeds, rollouts)``. The difference is
 only a result with its uncertainty: :func:`paired_bootstrap` resamples seeds, then rollouts
 within each seed (both sources of noise), and :func:`mcnemar_exact` tests the per-episode
-pairs (how often one method succeeds where the other fails).
+pairs (how often one method succeeds where the other fails). :func:`wilson_interval` is the
+interval of one success rate (e.g. a pretrained policy's, over its evaluation rollouts).
 """
 
 from __future__ import annotations
@@ -59,3 +60,28 @@ def mcnemar_exact(a: np.ndarray, b: np.ndarray) -> float:
         return 1.0
     tail = sum(math.comb(n, k) for k in range(min(only_a, only_b) + 1)) / 2 ** n
     return min(1.0, 2 * tail)
+
+
+def wilson_interval(successes: int, n: int, level: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a success rate ``successes / n`` (as fractions in [0, 1])."""
+    if n <= 0 or not 0 <= successes <= n:
+        raise ValueError(f"need 0 <= successes <= n and n > 0, got successes={successes}, n={n}")
+    if not 0 < level < 1:
+        raise ValueError(f"level must be in (0, 1), got {level}")
+    z = _normal_quantile(1 - (1 - level) / 2)
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _normal_quantile(q: float) -> float:
+    """The standard normal's quantile by bisection on ``erf`` (exact to ~1e-12; no SciPy needed)."""
+    low, high = -10.0, 10.0
+    for _ in range(100):
+        mid = (low + high) / 2
+        if 0.5 * (1 + math.erf(mid / math.sqrt(2))) < q:
+            low = mid
+        else:
+            high = mid
+    return (low + high) / 2
