@@ -57,12 +57,21 @@ def heldout(readers: list[str], heads: list[Path] | None = None) -> None:
         else:
             continue
         start = time.perf_counter()
-        results = [(reader.read(text, scene)[0], grip, motion) for text, grip, motion in rows]
+        right = heldout_right(reader, rows, scene)
         seconds = (time.perf_counter() - start) / len(rows)
-        g = np.mean([i.gripper == grip for i, grip, _ in results])
-        m = np.mean([i.motion == motion for i, _, motion in results])
-        b = np.mean([i.gripper == grip and i.motion == motion for i, grip, motion in results])
+        g, m, b = (right[field].mean() for field in ("gripper", "motion", "both"))
         print(f"| {set_name} ({len(rows)}) | {name} | {g:.1%} | {m:.1%} | {b:.1%} | {seconds:.3f} |")
+
+
+def heldout_right(reader, rows: list, scene) -> dict:
+    """Per held-out sentence ``(text, gripper, motion)``, whether ``reader`` got the gripper, the
+    motion and both right (boolean arrays, in the rows' order)."""
+    import numpy as np
+
+    intents = [reader.read(text, scene)[0] for text, _, _ in rows]
+    gripper = np.array([i.gripper == grip for i, (_, grip, _) in zip(intents, rows)])
+    motion = np.array([i.motion == move for i, (_, _, move) in zip(intents, rows)])
+    return {"gripper": gripper, "motion": motion, "both": gripper & motion}
 
 
 def main() -> None:

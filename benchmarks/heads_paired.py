@@ -11,23 +11,14 @@ from __future__ import annotations
 
 import argparse
 import json
-from math import comb
 from pathlib import Path
 
 import numpy as np
+from critic_accuracy import HELDOUT, heldout_right
 
 from olaf.critic.embedded import EmbeddedReader
 from olaf.critic.scene import Scene
-
-HELDOUT = Path(__file__).resolve().parents[1] / "tests" / "critic"
-
-
-def mcnemar(b: int, c: int) -> float:
-    n = b + c
-    if n == 0:
-        return 1.0
-    tail = sum(comb(n, k) for k in range(0, min(b, c) + 1)) / 2**n
-    return min(1.0, 2 * tail)
+from olaf.stats import mcnemar_exact
 
 
 def main() -> None:
@@ -42,12 +33,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|")
     for name in ("v3", "v2", "v1"):
         rows = json.loads((HELDOUT / f"heldout_{name}.json").read_text())
-        right = []
-        for reader in readers:
-            intents = [reader.read(text, scene)[0] for text, _, _ in rows]
-            g = np.array([i.gripper == grip for i, (_, grip, _) in zip(intents, rows)])
-            m = np.array([i.motion == motion for i, (_, _, motion) in zip(intents, rows)])
-            right.append({"gripper": g, "motion": m, "both": g & m})
+        right = [heldout_right(reader, rows, scene) for reader in readers]
         for field in ("gripper", "motion", "both"):
             old, new = right[0][field], right[1][field]
             diff = new.astype(float) - old.astype(float)
@@ -55,7 +41,8 @@ def main() -> None:
             lo, hi = np.percentile(boots, [2.5, 97.5])
             b, c = int((old & ~new).sum()), int((~old & new).sum())
             print(f"| {name} ({len(rows)}) | {field} | {old.mean():.1%} | {new.mean():.1%} | "
-                  f"{100 * diff.mean():+.1f} [{100 * lo:+.1f}, {100 * hi:+.1f}] | {b} / {c} | {mcnemar(b, c):.3f} |")
+                  f"{100 * diff.mean():+.1f} [{100 * lo:+.1f}, {100 * hi:+.1f}] | {b} / {c} | "
+                  f"{mcnemar_exact(old, new):.3f} |")
 
 
 if __name__ == "__main__":

@@ -145,6 +145,7 @@ CLOSE_ACTS = ["close the claw", "close the jaws", "close the fingers", "close yo
               "the gripper needs to close", "you should grab it", "time to grasp it", "shut the hand",
               "leave the gripper shut", "close it back", "close it again", "shut the claw again"]
 KEEP_HANDS = ["claw", "jaws", "hand", "fingers"]
+KEEP_TEMPLATES = ["keep the {hand} {state}", "keep your {hand} {state}", "stay {state}", "leave the {hand} {state}"]
 OPEN_STATES = ["open", "wide open", "apart", "spread", "empty"]
 CLOSE_STATES = ["shut", "closed", "clamped", "tight", "locked"]
 # Why the gripper should be so: said after the command ("grab it, you're right at the cup").
@@ -188,9 +189,7 @@ def _gripper_clause(rng: random.Random, gripper: str) -> str:
         return rng.choice(OPEN_ACTS if gripper == "open" else CLOSE_ACTS).format(obj=rng.choice(OBJECTS))
     if kind < 0.8:
         states = OPEN_STATES if gripper == "open" else CLOSE_STATES
-        return rng.choice(["keep the {hand} {state}", "keep your {hand} {state}", "stay {state}",
-                           "leave the {hand} {state}"]).format(hand=rng.choice(KEEP_HANDS),
-                                                                state=rng.choice(states))
+        return rng.choice(KEEP_TEMPLATES).format(hand=rng.choice(KEEP_HANDS), state=rng.choice(states))
     return rng.choice(GRIP_OPEN if gripper == "open" else GRIP_CLOSE)
 
 
@@ -264,8 +263,9 @@ def recognizer():
     too_far = f"you're {alt([w for words in TOO_FAR.values() for w in words])}"
     moves = alt(MOVE_VERBS)
     motion = f"(?:{turn}|{too_far}|{moves}{hedge} {directions}{purpose}|{moves} {directions}{hedge}{purpose})"
-    keep = (f"(?:keep the {alt(KEEP_HANDS)} |keep your {alt(KEEP_HANDS)} |stay |leave the {alt(KEEP_HANDS)} )"
-            f"{alt(OPEN_STATES + CLOSE_STATES)}")
+    keep = "(?:" + "|".join(re.escape(template).replace(re.escape("{hand}"), alt(KEEP_HANDS))
+                            .replace(re.escape("{state}"), alt(OPEN_STATES + CLOSE_STATES))
+                            for template in KEEP_TEMPLATES) + ")"
     grip = (f"(?:{alt(GRIP_OPEN)}|{alt(GRIP_CLOSE)}|{alt(NEGATIONS)} {alt(OPEN_VERBS + CLOSE_VERBS)}"
             f"{alt(NEGATED_OBJECTS, fill=True)}|{alt(NEGATIONS)} {alt(PLAIN_OPEN_VERBS + PLAIN_CLOSE_VERBS)}"
             f"{alt(PLAIN_OBJECTS)}|{alt(OPEN_ACTS + CLOSE_ACTS, fill=True)}|{keep})")
