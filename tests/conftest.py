@@ -2,11 +2,27 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
 
 from olaf.collect import CollectConfig, collect_demos
+
+
+@pytest.fixture(autouse=True)
+def _scheduling_unchanged():
+    """No test may leave the test process at another scheduling policy: SVT-AV1 once left it at
+    SCHED_FIFO 99, and the browser a later test started then starved the machine (CI hung)."""
+    if not hasattr(os, "sched_getscheduler"):
+        yield
+        return
+    before = os.sched_getscheduler(0), os.sched_getparam(0)
+    yield
+    after = os.sched_getscheduler(0), os.sched_getparam(0)
+    if after != before:
+        os.sched_setscheduler(0, *before)  # so the tests after this one run as they should
+        pytest.fail(f"the test changed this thread's scheduling policy from {before} to {after}")
 
 
 @pytest.fixture(scope="session")

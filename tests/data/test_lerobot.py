@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -172,6 +173,18 @@ def test_videos_are_av1_and_decode_to_the_frames(tmp_path: Path) -> None:
     assert len(frames) == 11 and frames[0].shape == (32, 32, 3)
     stats = json.loads((tmp_path / "lr/meta/stats.json").read_text())
     assert np.array(stats["observation.images.agentview"]["mean"]).shape == (3, 1, 1)
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_getscheduler"), reason="Linux scheduling")
+def test_the_av1_encoder_leaves_the_callers_scheduling_alone(tmp_path: Path) -> None:
+    """SVT-AV1 run as root moves its calling thread to SCHED_FIFO 99 (a browser started after an
+    export then starved the machine); the export gives the thread its policy back."""
+    pytest.importorskip("av")
+    before = os.sched_getscheduler(0), os.sched_getparam(0)
+    src = _dataset(tmp_path / "olaf.hdf5", [_episode(6, 0, images=True), _episode(5, 1, images=True)])
+    export_lerobot(src, tmp_path / "lr", TASK, videos=True)
+    import_lerobot(tmp_path / "lr", tmp_path / "back.hdf5")
+    assert (os.sched_getscheduler(0), os.sched_getparam(0)) == before
 
 
 def test_images_embedded_without_videos(tmp_path: Path) -> None:

@@ -41,6 +41,7 @@ import os
 import shutil
 import time
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -93,6 +94,26 @@ def _av():
     except ImportError:
         raise OlafError(INSTALL_HINT + " (or pass --no-videos)") from None
     return av
+
+
+@contextmanager
+def _scheduling_kept() -> Iterator[None]:
+    """Give the calling thread back its scheduling policy after the AV1 encoder ran on it.
+
+    SVT-AV1 (``libsvtav1``, lerobot's encoder) moves the thread that drives it to SCHED_FIFO
+    priority 99 when it runs as root (measured with PyAV 15's SVT-AV1 4.3.0). Every thread and
+    process started from that thread afterwards inherits it, and a busy one (a browser, a render
+    thread) then starves the whole machine: a page test hung CI that way after an export.
+    """
+    if not hasattr(os, "sched_getscheduler"):  # not Linux
+        yield
+        return
+    policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
+    try:
+        yield
+    finally:
+        if (os.sched_getscheduler(0), os.sched_getparam(0)) != (policy, param):
+            os.sched_setscheduler(0, policy, param)
 
 
 def camera_name(obs_key: str) -> str:
@@ -281,22 +302,24 @@ class _Video:
         if self.container is None:
             self._open()
         start = self.frames
-        for image in frames:
-            frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(image), format="rgb24")
-            frame.pts = self.frames
-            for packet in self.stream.encode(frame):
-                self.bytes += packet.size
-                self.container.mux(packet)
-            self.frames += 1
+        with _scheduling_kept():
+            for image in frames:
+                frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(image), format="rgb24")
+                frame.pts = self.frames
+                for packet in self.stream.encode(frame):
+                    self.bytes += packet.size
+                    self.container.mux(packet)
+                self.frames += 1
         prefix = f"videos/{self.key}"
         return {f"{prefix}/chunk_index": self.chunk, f"{prefix}/file_index": self.file,
                 f"{prefix}/from_timestamp": start / self.fps, f"{prefix}/to_timestamp": self.frames / self.fps}
 
     def close(self) -> None:
         if self.container is not None:
-            for packet in self.stream.encode():
-                self.container.mux(packet)
-            self.container.close()
+            with _scheduling_kept():
+                for packet in self.stream.encode():
+                    self.container.mux(packet)
+                self.container.close()
             self.container = None
 
     def info(self) -> dict[str, Any]:
