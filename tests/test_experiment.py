@@ -288,3 +288,56 @@ def test_validation_chooses_the_checkpoint_and_shared_test_rollouts_score_it(tmp
     assert "- `retrain.select`: no test rollout chooses" in table
     with pytest.raises(OlafError, match="test_n"):
         load_config("tiny", {"retrain": {**retrain, "test_n": 0}})
+
+
+def _as_seed(src: Path, dst: Path, seed: int) -> None:
+    """A copy of a finished one-seed folder (seed 0) as if it had run ``seed``: its config and the
+    markers of its stages say so (what pooling reads; the training files are not needed)."""
+    import shutil
+
+    config = json.loads((src / "config.json").read_text())
+    (dst / "can").mkdir(parents=True)
+    (dst / "config.json").write_text(json.dumps(config | {"seeds": [seed], "name": f"tiny {seed}"}))
+    shutil.copy(src / "runs.json", dst / "runs.json")
+    (dst / "can" / f"seed{seed}").mkdir()
+    for marker in (src / "can" / "seed0").glob("*.done.json"):
+        done = json.loads(marker.read_text())
+        done = done | {"seed": seed, "stage": done["stage"].replace("seed0", f"seed{seed}")}
+        (dst / "can" / f"seed{seed}" / marker.name).write_text(json.dumps(done))
+
+
+def test_report_pools_folders_of_one_config_on_disjoint_seeds(tiny_run: tuple[Path, dict], tmp_path: Path,
+                                                            capsys: pytest.CaptureFixture[str]) -> None:
+    from olaf.cli import main
+    from olaf.experiments.report import open_report, pool, write_report
+    out, _ = tiny_run
+    _as_seed(out, tmp_path / "s1", 1)
+    _as_seed(out, tmp_path / "s2", 2)
+    assert main(["report", str(tmp_path / "s1"), str(tmp_path / "s2"), "--out", str(tmp_path / "pooled")]) == 0
+    assert "report in" in capsys.readouterr().out
+    results = json.loads((tmp_path / "pooled" / "results.json").read_text())
+    assert sorted({c["seed"] for c in results["cells"]}) == [1, 2] and not results["missing"]
+    assert len(results["cells"]) == 4 and results["runs"] == 2  # each folder's run counted once
+    # the same numbers as the two folders' cells taken together
+    rates = [c["best_success_rate"] for c in results["cells"] if c["method"] == "BC (self-imitation)"]
+    assert results["summary"]["can"]["BC (self-imitation)"]["rates"] == rates and len(rates) == 2
+    # the pooled folder reports again from its sources alone
+    config, layout = open_report(tmp_path / "pooled")
+    assert config.seeds == [1, 2] and write_report(config, layout)["cells"] == results["cells"]
+    # what cannot be pooled is named
+    with pytest.raises(OlafError, match="seed 1 is in both"):
+        pool([tmp_path / "s1", tmp_path / "s1"], tmp_path / "p2")
+    config = json.loads((tmp_path / "s2" / "config.json").read_text())
+    (tmp_path / "s2" / "config.json").write_text(json.dumps(config | {"k": 30}))
+    with pytest.raises(OlafError, match="ran another config.*differs in: k"):
+        pool([tmp_path / "s1", tmp_path / "s2"], tmp_path / "p2")
+    methods = [m | {"scheme": "iwr"} if m["name"] == "OLAF (long feedback)" else m for m in config["methods"]]
+    (tmp_path / "s2" / "config.json").write_text(json.dumps(config | {"methods": methods}))
+    with pytest.raises(OlafError, match="'OLAF \\(long feedback\\)' has other settings"):
+        pool([tmp_path / "s1", tmp_path / "s2"], tmp_path / "p2")
+    with pytest.raises(OlafError, match="a folder of its own"):
+        pool([tmp_path / "s1", tmp_path / "s2"], tmp_path / "s1")
+    with pytest.raises(OlafError, match="is a pooled report"):
+        pool([tmp_path / "s1", tmp_path / "pooled"], tmp_path / "p2")
+    assert main(["report", str(tmp_path / "s1"), str(tmp_path / "s2")]) == 2
+    assert "name its folder with --out" in capsys.readouterr().err

@@ -310,13 +310,19 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from olaf.experiments.layout import Layout
-    from olaf.experiments.report import write_report
-    from olaf.experiments.runner import load_saved_config
+    from olaf.experiments.report import open_report, pool, write_report
 
-    layout = Layout(Path(args.results))
-    write_report(load_saved_config(layout.root), layout)
+    if len(args.results) > 1:
+        if args.out is None:
+            raise OlafError("several results folders are pooled into one report: name its folder with --out")
+        config, layout = pool(args.results, args.out)
+    else:
+        if args.out is not None:
+            raise OlafError("--out pools several results folders; one folder's report is written in it")
+        config, layout = open_report(args.results[0])
+    write_report(config, layout)
     print(layout.results_md.read_text())
+    print(f"report in {Path(layout.root)}/: results.md, results.json")
     return 0
 
 
@@ -509,8 +515,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="delete the results folder and start over")
     p.set_defaults(func=_cmd_experiment)
 
-    p = sub.add_parser("report", help="rewrite an experiment folder's tables and plots from what has finished")
-    p.add_argument("results", help="experiment results folder")
+    p = sub.add_parser("report", help="rewrite an experiment folder's tables and plots from what has finished, "
+                                      "or pool folders that ran one config on different seeds")
+    p.add_argument("results", nargs="+", help="experiment results folder(s); several are pooled into --out")
+    p.add_argument("--out", help="folder of a pooled report (config.json, sources.json, tables, plots)")
     p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser("export", help="write an olaf dataset in another format (LeRobotDataset v3.0)")

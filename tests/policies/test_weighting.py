@@ -107,3 +107,19 @@ def test_class_mix_counts_samples_and_their_share_of_batches() -> None:
     assert mix["demo"] == {"samples": 4, "share": pytest.approx(4 / 6, abs=1e-4)}
     assert mix["robot"] == {"samples": 6, "share": 0.0}
     assert mix["intervention"]["share"] == pytest.approx(2 / 6, abs=1e-4)
+
+
+def test_window_share_gives_the_windows_their_share_and_drops_failed_relabels() -> None:
+    w = scheme_weights("window-share", LABELS, STATUS)
+    kept_pre = PRE & (STATUS != -1)
+    assert share(w, kept_pre) == pytest.approx(0.5)
+    assert np.all(w[STATUS == -1] == 0)
+    rest = w[~PRE]
+    assert np.allclose(rest, rest[0])  # demos, robot and intervention samples alike
+    w2 = scheme_weights("window-share", LABELS, STATUS, share=0.25)
+    assert share(w2, kept_pre) == pytest.approx(0.25)
+    # self-imitation's data (no relabels): the same steps, with the robot's own actions, upweighted
+    w3 = scheme_weights("window-share", LABELS, np.zeros(15))
+    assert share(w3, PRE) == pytest.approx(0.5) and np.allclose(w3[PRE], w3[PRE][0])
+    with pytest.raises(OlafError, match="window-share.*share must be in"):
+        scheme_weights("window-share", LABELS, STATUS, share=1.5)

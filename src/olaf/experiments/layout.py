@@ -2,6 +2,7 @@
 demo ask it; none builds a path by hand)::
 
     <root>/config.json, runs.json, results.json, results.md, curves_<task>.png, critic_cache/
+    <root>/sources.json                                   a pooled report: the folders it reads
     <root>/<task>/seed<s>/<key>.done.json                 one marker per finished stage
     <root>/<task>/seed<s>/pretrain/demos.hdf5, policy/    the pretrain stage
     <root>/<task>/seed<s>/<key>.hdf5                      interaction sets and relabelings
@@ -50,6 +51,11 @@ class Layout:
             return []
 
     @property
+    def sources(self) -> Path:
+        """A pooled report's folder: the experiment folders whose seeds it puts together."""
+        return self.root / "sources.json"
+
+    @property
     def critic_cache(self) -> Path:
         return self.root / "critic_cache"
 
@@ -94,3 +100,22 @@ class Layout:
     def audits(self, task: str, seed: int) -> list[Path]:
         """The relabelings' audit logs of one (task, seed), by name."""
         return sorted(self.seed_dir(task, seed).glob("*relabel*.critic.jsonl"))
+
+
+@dataclass(frozen=True)
+class PooledLayout(Layout):
+    """A report over several experiment folders that ran the same config on different seeds: its
+    own root holds the pooled config and tables; each (task, seed) stage is read from its folder."""
+
+    seed_sources: tuple[tuple[int, Layout], ...] = ()
+
+    def _source(self, seed: int) -> Layout | None:
+        return dict(self.seed_sources).get(seed)
+
+    def read_done(self, stage: Stage) -> dict[str, Any] | None:
+        source = self._source(stage.seed)
+        return None if source is None else source.read_done(stage)
+
+    def read_runs(self) -> list[dict[str, Any]]:
+        folders = list(dict.fromkeys(layout.root for _, layout in self.seed_sources))
+        return [run for root in folders for run in Layout(root).read_runs()]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -10,12 +12,83 @@ import numpy as np
 from olaf.errors import OlafError
 from olaf.evaluate import mean_std
 from olaf.experiments.config import ExperimentConfig
-from olaf.experiments.layout import Layout
+from olaf.experiments.layout import Layout, PooledLayout
 from olaf.experiments.plan import plan
 from olaf.files import atomic_write, write_json
 from olaf.stats import PairedDifference, paired_bootstrap
 
 PRETRAINED_ROW = "Pretrained policy"
+POOL_FREE_KEYS = ("name", "description", "reasons", "seeds", "methods")  # what pooled folders may differ in
+
+
+def load_saved_config(out: str | Path) -> ExperimentConfig:
+    """The config an experiment folder was run with."""
+    layout = Layout(Path(out))
+    if not layout.config.exists():
+        raise OlafError(f"{out} is not an experiment folder (no config.json)")
+    return ExperimentConfig.from_dict(json.loads(layout.config.read_text()))
+
+
+def pool(folders: list[str | Path], out: str | Path) -> tuple[ExperimentConfig, PooledLayout]:
+    """A report over ``folders``, written to ``out``: experiment folders that ran the same config
+    (all but its name, description, reasons, seeds and methods) on disjoint seeds; the report has
+    the methods every folder ran with the same settings, the first folder's first one its baseline.
+    ``out`` keeps the pooled config and ``sources.json``, so ``olaf report out`` rewrites it later."""
+    roots = [Path(f).resolve() for f in folders]
+    if len(roots) < 2:
+        raise OlafError("pooling needs two or more experiment folders")
+    out = Path(out).resolve()
+    if out in roots:
+        raise OlafError(f"{out}: a pooled report needs a folder of its own, not one of the folders it pools")
+    for root in roots:
+        if Layout(root).sources.exists():
+            raise OlafError(f"{root} is a pooled report: pool the folders it lists in {Layout(root).sources.name}")
+    configs = [load_saved_config(root) for root in roots]
+    first = configs[0].to_dict()
+    for root, config in zip(roots[1:], configs[1:], strict=True):
+        other = config.to_dict()
+        differ = sorted(k for k in first if k not in POOL_FREE_KEYS and first[k] != other[k])
+        if differ:
+            raise OlafError(f"{root} ran another config than {roots[0]} (differs in: {', '.join(differ)}); "
+                            f"only {', '.join(POOL_FREE_KEYS)} may differ between pooled folders")
+    methods = [m for m in configs[0].methods if all(m.name in {o.name for o in c.methods} for c in configs[1:])]
+    for root, config in zip(roots[1:], configs[1:], strict=True):
+        for method in config.methods:
+            same = next((m for m in methods if m.name == method.name), None)
+            if same is not None and same != method:
+                raise OlafError(f"method {method.name!r} has other settings in {root} than in {roots[0]}: "
+                                f"pooled folders must run a method of one name the same way")
+    if len(methods) < 2 or methods[0] != configs[0].methods[0]:
+        raise OlafError(f"pooled folders need their baseline ({configs[0].methods[0].name!r}) and one more method in "
+                        f"common; in common: {', '.join(repr(m.name) for m in methods) or 'none'}")
+    owner: dict[int, Path] = {}
+    for root, config in zip(roots, configs, strict=True):
+        for seed in config.seeds:
+            if seed in owner:
+                raise OlafError(f"seed {seed} is in both {owner[seed]} and {root}: pooled folders need disjoint seeds")
+            owner[seed] = root
+    seeds = sorted(owner)
+    pooled = replace(configs[0], name=f"Pooled: {'; '.join(dict.fromkeys(c.name for c in configs))}",
+                     description="Seeds " + "; ".join(f"{', '.join(map(str, c.seeds))} from {root}"
+                                                      for root, c in zip(roots, configs, strict=True)),
+                     seeds=seeds, methods=methods)
+    layout = PooledLayout(out, tuple((seed, Layout(owner[seed])) for seed in seeds))
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(layout.config, pooled.to_dict())
+    write_json(layout.sources, {"folders": [str(r) for r in roots]})
+    return pooled, layout
+
+
+def open_report(folder: str | Path) -> tuple[ExperimentConfig, Layout]:
+    """An experiment folder's config and layout; a pooled report's re-pools its sources."""
+    layout = Layout(Path(folder))
+    if layout.sources.exists():
+        try:
+            folders = json.loads(layout.sources.read_text())["folders"]
+        except (json.JSONDecodeError, KeyError, TypeError):
+            raise OlafError(f"{layout.sources}: not a pooled report's list of folders") from None
+        return pool(folders, layout.root)
+    return load_saved_config(layout.root), layout
 
 
 def collect_results(config: ExperimentConfig, layout: Layout) -> dict[str, Any]:

@@ -40,14 +40,6 @@ def save_config(config: ExperimentConfig, layout: Layout) -> None:
     write_json(path, current)
 
 
-def load_saved_config(out: str | Path) -> ExperimentConfig:
-    """The config an experiment folder was run with."""
-    layout = Layout(Path(out))
-    if not layout.config.exists():
-        raise OlafError(f"{out} is not an experiment folder (no config.json)")
-    return ExperimentConfig.from_dict(json.loads(layout.config.read_text()))
-
-
 def run_experiment(config: ExperimentConfig, out: str | Path, executor: str = "local", workers: int = 2,
                    address: str | None = None, overwrite: bool = False, progress: bool = True) -> dict[str, Any]:
     """Run (or resume) the whole grid in ``out``; returns the aggregated results."""

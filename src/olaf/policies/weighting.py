@@ -14,6 +14,12 @@ schemes give a class a share of every batch and split it evenly over that class'
   step still holds the mistaken action): 0.
 - ``olaf-sirius``: Sirius' shares, but relabeled pre-intervention samples are kept, down-weighted
   to ``preintv_ratio`` (default 0.5) of a robot sample's weight; failed relabels 0.
+- ``window-share`` (not in the paper): the K steps before each stop (the pre-intervention
+  samples: relabeled in OLAF's data, the robot's own actions in self-imitation's) get ``share``
+  (default 0.5, IWR's share for corrected data) of every batch, the other classes the rest in
+  their natural proportion; failed relabels 0. On OLAF's data it weights the relabels the way IWR
+  weights interventions; on self-imitation's data it is the control that upweights the same
+  steps without their relabels.
 """
 
 from __future__ import annotations
@@ -78,6 +84,15 @@ def olaf_sirius(labels: np.ndarray, status: np.ndarray, preintv_ratio: float = 0
     return weights
 
 
+def window_share(labels: np.ndarray, status: np.ndarray, share: float = 0.5) -> np.ndarray:
+    if not 0.0 < share < 1.0:
+        raise OlafError(f"weighting scheme 'window-share': share must be in (0, 1), got {share}")
+    window, rest, dropped = 0, 1, 2
+    merged = np.where(labels == PRE, window, rest)  # everything outside the windows is one class
+    merged[status == FAILED] = dropped  # a class of its own, given no share
+    return _class_shares(merged, {window: share, rest: 1.0 - share})
+
+
 SCHEMES: dict[str, Callable[..., np.ndarray]] = {
     "uniform": uniform,
     "hg-dagger": hg_dagger,
@@ -85,6 +100,7 @@ SCHEMES: dict[str, Callable[..., np.ndarray]] = {
     "sirius": sirius,
     "olaf": olaf,
     "olaf-sirius": olaf_sirius,
+    "window-share": window_share,
 }
 
 
