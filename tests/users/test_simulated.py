@@ -8,7 +8,8 @@ from olaf.envs import make_env, make_expert
 from olaf.envs.expert import ScriptedExpert
 from olaf.interact import run_interaction_episode
 from olaf.users import phrases
-from olaf.users.simulated import SimulatedUser, SimulatedUserConfig
+from olaf.users.human import TELEOP_SPEED
+from olaf.users.simulated import KeyboardOperator, SimulatedUser, SimulatedUserConfig
 
 
 class ExpertActor:
@@ -121,6 +122,40 @@ def test_intervention_hands_control_back() -> None:
     env.close()
 
 
+def test_keyboard_operator_drives_with_keys_a_reaction_time_late() -> None:
+    config = SimulatedUserConfig(key_lag_steps=5, key_hold_steps=6, key_error_rate=0.0)
+    operator = KeyboardOperator(config, np.random.default_rng(0))
+    # the reference asks for backward + a little up + a turn, then (from step 3 on) left and close
+    first = np.array([-0.8, 0.1, 0.5, 0.0, 0.0, 0.6, -1.0])
+    later = np.array([0.0, 0.9, 0.0, 0.0, 0.0, 0.0, 1.0])
+    actions = [operator.act(first if t < 3 else later) for t in range(14)]
+    keys = {0: -TELEOP_SPEED, 2: TELEOP_SPEED, 5: TELEOP_SPEED}  # y (0.1) is under half of x: no key
+    for t in range(6):  # the first press: what it saw at step 0, held 6 steps
+        np.testing.assert_array_equal(actions[t][:6], [keys.get(i, 0.0) for i in range(6)])
+        assert actions[t][6] == -1.0
+    # step 6 decides from step 1 (5 steps ago): still the first reference; step 12 from step 7
+    np.testing.assert_array_equal(actions[6], actions[0])
+    np.testing.assert_array_equal(actions[12], [0, TELEOP_SPEED, 0, 0, 0, 0, 1.0])
+    for action in actions:  # keys: nothing between no key and a key's speed
+        assert set(np.abs(action[:6])) <= {0.0, TELEOP_SPEED}
+    wrong = KeyboardOperator(SimulatedUserConfig(key_error_rate=1.0), np.random.default_rng(0))
+    assert wrong.act(first)[0] == TELEOP_SPEED  # its main key the opposite way
+
+
+def test_a_keyboard_intervener_takes_over_with_key_actions() -> None:
+    env = make_env("can")
+    config = SimulatedUserConfig(feedback="long", intervene=True, intervention_steps=(30, 30), intervener="keyboard")
+    episode = run_interaction_episode(env, DriftingExpert(make_expert(env)), SimulatedUser(config), seed=0,
+                                      max_stops=2)
+    modes = episode.action_modes
+    first = int(np.argmax(modes == 1))
+    assert np.all(modes[first:first + 30] == 1) and modes[first + 30] == 0
+    driven = episode.actions[first:first + 30]
+    assert set(np.round(np.abs(driven[:, :6]), 6).ravel()) <= {0.0, TELEOP_SPEED}
+    assert np.abs(driven[:, :3]).sum() > 0  # it did press keys
+    env.close()
+
+
 def test_labels_at_the_episode_edges() -> None:
     modes = np.zeros(8, dtype=np.int8)
     np.testing.assert_array_equal(label_episode(modes, [5], k=15), [-10] * 5 + [0] * 3)
@@ -146,6 +181,12 @@ def test_user_config_rejects_bad_values() -> None:
         SimulatedUserConfig(delay_steps=(40, 20))
     with pytest.raises(ValueError, match="reference must be one of"):
         SimulatedUserConfig(reference="expert")
+    with pytest.raises(ValueError, match="intervener must be one of"):
+        SimulatedUserConfig(intervener="person")
+    with pytest.raises(ValueError, match="key_hold_steps must be >= 1"):
+        SimulatedUserConfig(key_hold_steps=0)
+    with pytest.raises(ValueError, match="key_error_rate"):
+        SimulatedUserConfig(key_error_rate=2.0)
 
 
 def test_vague_and_wrong_corrections_at_set_rates() -> None:

@@ -6,8 +6,10 @@ Markov teacher, which reads its phase off the state instead of its own history),
 robot's motion with it, and when a mistake persists it stops the robot after a human-like
 reaction delay (the paper cites 1-2 s) with a correction for the state at the stop, long
 (directional, in the robot's frame) or short (object-centric), drawn from many phrasings. It
-can give vague or wrong corrections at set rates, as real users do, and can intervene by
-letting the expert drive for a while.
+can give vague or wrong corrections at set rates, as real users do, and can intervene: ``intervener="expert"``
+lets the reference drive for a while (a perfect operator), ``"keyboard"`` drives the way a person
+at olaf's keyboard teleoperation does (:class:`KeyboardOperator`: keys, not continuous actions,
+held for a key press, chosen from what the person saw a reaction time ago, sometimes wrong).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ DWELL_PHASES = ("close", "release", "lift")
 HOVER_PHASES = ("approach",)
 TRANSLATION_AXES = ("x", "y", "z")
 REFERENCES = ("plan", "teacher", "auto")
+INTERVENERS = ("expert", "keyboard")
 
 
 @dataclass
@@ -43,6 +46,12 @@ class SimulatedUserConfig:
     wrong_rate: float = 0.0
     intervene: bool = False
     intervention_steps: tuple[int, int] = (30, 60)
+    # who drives when the user takes over: "expert" (the reference's own action, a perfect
+    # operator) or "keyboard" (a person at olaf's keyboard teleoperation, KeyboardOperator)
+    intervener: str = "expert"
+    key_lag_steps: int = 5  # 0.25 s at 20 Hz: a person's visuomotor reaction when steering
+    key_hold_steps: int = 6  # 0.3 s: one key press drives this long (olaf.users.keyboard.HOLD_SECONDS)
+    key_error_rate: float = 0.05  # a key decision goes the opposite way (the robot's left is the person's right)
     # detection thresholds (steps a symptom must persist)
     wrong_direction_steps: int = 10
     away_margin: float = 0.025  # metres the robot must recede from the expert's target
@@ -55,11 +64,16 @@ class SimulatedUserConfig:
             raise ValueError(f"feedback must be one of {FEEDBACK_KINDS}, got {self.feedback!r}")
         if self.reference not in REFERENCES:
             raise ValueError(f"reference must be one of {REFERENCES}, got {self.reference!r}")
+        if self.intervener not in INTERVENERS:
+            raise ValueError(f"intervener must be one of {INTERVENERS}, got {self.intervener!r}")
+        for name in ("key_lag_steps", "key_hold_steps"):
+            if getattr(self, name) < (1 if name == "key_hold_steps" else 0):
+                raise ValueError(f"{name} must be >= {1 if name == 'key_hold_steps' else 0}, got {getattr(self, name)}")
         for name in ("delay_steps", "intervention_steps"):
             low, high = getattr(self, name)
             if not 0 <= low <= high:
                 raise ValueError(f"{name} must be (low, high) with 0 <= low <= high, got {(low, high)}")
-        for name in ("vague_rate", "wrong_rate"):
+        for name in ("vague_rate", "wrong_rate", "key_error_rate"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
 
@@ -158,6 +172,50 @@ class MistakeDetector:
         return None
 
 
+class KeyboardOperator:
+    """A person driving with olaf's keyboard teleoperation (``olaf.users.human.TELEOP_KEYS``).
+
+    Every ``key_hold_steps`` the person chooses keys from the reference action they saw
+    ``key_lag_steps`` ago: the key of the reference's largest translation, a second one where
+    another axis needs at least half as much, a turn key where the yaw asks for more than a key's
+    worth of a translation's share; each key drives its axis at ``TELEOP_SPEED``, nothing in
+    between. With ``key_error_rate`` a decision presses the opposite of its main key. The
+    gripper follows the reference it saw, so it too closes or opens a reaction time late."""
+
+    def __init__(self, config: SimulatedUserConfig, rng: np.random.Generator) -> None:
+        self.config, self.rng = config, rng
+        self.seen: deque[np.ndarray] = deque(maxlen=config.key_lag_steps + 1)
+        self.keys: list[tuple[int, float]] = []
+        self.gripper = -1.0
+        self.steps = 0
+
+    def choose(self, reference: np.ndarray) -> None:
+        from olaf.users.human import TELEOP_SPEED
+
+        xyz = np.abs(reference[:3])
+        order = [int(i) for i in np.argsort(-xyz, kind="stable") if xyz[i] > 1e-3]
+        keys = [(i, TELEOP_SPEED * math.copysign(1.0, reference[i])) for i in order[:2]
+                if i == order[0] or xyz[i] >= 0.5 * xyz[order[0]]]
+        if abs(reference[5]) >= 0.5 * max(float(xyz.max()), 1e-3) and abs(reference[5]) > 0.05:
+            keys.append((5, TELEOP_SPEED * math.copysign(1.0, reference[5])))
+        if keys and self.rng.random() < self.config.key_error_rate:
+            axis, value = keys[0]
+            keys[0] = (axis, -value)
+        self.keys = keys
+        self.gripper = 1.0 if reference[6] > 0 else -1.0
+
+    def act(self, reference: np.ndarray) -> np.ndarray:
+        self.seen.append(np.asarray(reference, dtype=np.float64))
+        if self.steps % self.config.key_hold_steps == 0:
+            self.choose(self.seen[0])  # what the person saw a reaction time ago
+        self.steps += 1
+        action = np.zeros(len(reference))
+        for axis, value in self.keys:
+            action[axis] = value
+        action[6] = self.gripper
+        return action
+
+
 class SimulatedUser(User):
     name = "simulated"
 
@@ -178,6 +236,7 @@ class SimulatedUser(User):
         self.pending: tuple[int, str] | None = None  # (stop step, mistake)
         self.onset = -1
         self.intervention_left = 0
+        self.operator: KeyboardOperator | None = None
 
     def reference(self, env: TaskEnv) -> np.ndarray:
         """The shadow expert's action at the current state."""
@@ -263,6 +322,7 @@ class SimulatedUser(User):
             return False
         low, high = self.config.intervention_steps
         self.intervention_left = int(self.rng.integers(low, high + 1))
+        self.operator = KeyboardOperator(self.config, self.rng) if self.config.intervener == "keyboard" else None
         return True
 
     def intervene(self, env: TaskEnv) -> np.ndarray | None:
@@ -270,4 +330,5 @@ class SimulatedUser(User):
             self.detector.reset()
             return None
         self.intervention_left -= 1
-        return self.reference(env)
+        reference = self.reference(env)
+        return reference if self.operator is None else self.operator.act(reference)
