@@ -55,8 +55,8 @@ def main() -> None:
               f"{np.mean([r['intervention_steps'] for r in rows]):.1f} | {np.mean([r['steps'] for r in rows]):.1f} |")
     a = np.array([r["success"] for r in results["keyboard"]])
     b = np.array([r["success"] for r in results["expert"]])
-    print(f"\nkeyboard - expert: {100 * (a.mean() - b.mean()):+.1f} points (McNemar's exact p = {mcnemar_exact(a, b):.3f}, "
-          f"paired by episode)")
+    print(f"\nkeyboard - expert: {100 * (a.mean() - b.mean()):+.1f} points "
+          f"(McNemar's exact p = {mcnemar_exact(a, b):.3f}, paired by episode)")
 
 
 if __name__ == "__main__":
