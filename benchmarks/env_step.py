@@ -1,6 +1,7 @@
 """Step time: stock robosuite, olaf's fast path and the physics floor, side by side in one run.
 
     .venv/bin/python benchmarks/env_step.py [--steps 300] [--tasks can square] [--eval-n 20] [--no-experts] [--rounds 3]
+    .venv/bin/python benchmarks/env_step.py --no-steps --no-experts --eval-n 24 --batch 8     # evaluation only
 
 Per task, low-dim and with the two 84x84 cameras, the same random actions from the same seed:
 ``stock`` is the olaf task stepped through robosuite's ``env.step`` (``fast=False``), ``fast``
@@ -8,7 +9,8 @@ the same task through ``olaf.envs.fast`` (the default), ``floor`` the same numbe
 ``mujoco.mj_step`` calls on the env's own model and data (no controller, no observables: what
 no controller can beat). Each is the fastest of ``--rounds`` runs taken in turn. Then end-to-end evaluation
 (``olaf.evaluate.evaluate``, one process) of an mlp-gmm and a transformer-gmm policy, stock vs
-fast, in rollouts/s on the same seeds, and each expert's success over ``--seeds`` seeds.
+fast vs fast with ``--batch`` environments sharing forward passes, in rollouts/s on the same seeds,
+and each expert's success over ``--seeds`` seeds.
 """
 
 from __future__ import annotations
@@ -63,8 +65,8 @@ def step_times(task: str, cameras: bool, steps: int, rounds: int = 3) -> dict[st
     return out
 
 
-def eval_rates(eval_n: int) -> list[tuple[str, float, float, int, int]]:
-    """(policy, stock rollouts/s, fast rollouts/s, stock successes, fast successes) on Can."""
+def eval_rates(eval_n: int, batch: int) -> list[tuple[str, float, float, float, int, int, int]]:
+    """(policy, stock / fast / fast batched rollouts/s, their successes) on Can."""
     from olaf.collect import CollectConfig, collect_demos
     from olaf.evaluate import evaluate
     from olaf.train import TrainConfig, train
@@ -77,13 +79,13 @@ def eval_rates(eval_n: int) -> list[tuple[str, float, float, int, int]]:
             run = Path(tmp) / policy
             train(TrainConfig(data=[str(demos)], policy=policy, epochs=2, steps_per_epoch=50), run, progress=False)
             results = {}
-            for fast in (False, True):
+            for side, fast, size in (("stock", False, 1), ("fast", True, 1), ("batched", True, batch)):
                 start = time.perf_counter()
-                result = evaluate(run, "can", n=eval_n, progress=False, fast=fast)
-                results[fast] = (eval_n / (time.perf_counter() - start), result)
-            assert results[True][1].episodes == results[False][1].episodes, "fast and stock rollouts differ"
-            rows.append((policy, results[False][0], results[True][0], results[False][1].successes,
-                         results[True][1].successes))
+                result = evaluate(run, "can", n=eval_n, progress=False, fast=fast, batch=size)
+                results[side] = (eval_n / (time.perf_counter() - start), result)
+            assert results["fast"][1].episodes == results["stock"][1].episodes, "fast and stock rollouts differ"
+            rows.append((policy, *(results[k][0] for k in ("stock", "fast", "batched")),
+                         *(results[k][1].successes for k in ("stock", "fast", "batched"))))
     return rows
 
 
@@ -103,21 +105,24 @@ def main() -> None:
     parser.add_argument("--no-experts", action="store_true", help="skip the expert table")
     parser.add_argument("--tasks", nargs="+", default=["can", "square", "threading", "coffee"])
     parser.add_argument("--rounds", type=int, default=3, help="step timings: the fastest of this many runs")
+    parser.add_argument("--batch", type=int, default=8, help="environments per process in the batched column")
+    parser.add_argument("--no-steps", action="store_true", help="skip the step timings")
     args = parser.parse_args()
     print("| task | cameras | stock ms/step | fast ms/step | floor ms/step | stock/fast | fast/floor |")
     print("|---|---|---|---|---|---|---|")
-    for task in args.tasks:
+    for task in [] if args.no_steps else args.tasks:
         for cameras in (False, True):
             t = step_times(task, cameras, args.steps if not cameras else args.steps // 3, args.rounds)
             print(f"| {task} | {'2 x 84x84' if cameras else 'none'} | {t['stock']:.2f} | {t['fast']:.2f} | "
                   f"{t['floor']:.2f} | {t['stock'] / t['fast']:.2f} | {t['fast'] / t['floor']:.2f} |", flush=True)
     if args.eval_n:
         print()
-        print(f"| policy (Can, {args.eval_n} rollouts, 1 process) | stock rollouts/s | fast rollouts/s | fast/stock | "
-              "successes stock / fast |")
-        print("|---|---|---|---|---|")
-        for policy, stock, fast, s_ok, f_ok in eval_rates(args.eval_n):
-            print(f"| {policy} | {stock:.2f} | {fast:.2f} | {fast / stock:.2f} | {s_ok} / {f_ok} |", flush=True)
+        print(f"| policy (Can, {args.eval_n} rollouts, 1 process) | stock rollouts/s | fast rollouts/s | "
+              f"fast, batch {args.batch} | fast/stock | batched/fast | successes stock / fast / batched |")
+        print("|---|---|---|---|---|---|---|")
+        for policy, stock, fast, batched, s_ok, f_ok, b_ok in eval_rates(args.eval_n, args.batch):
+            print(f"| {policy} | {stock:.2f} | {fast:.2f} | {batched:.2f} | {fast / stock:.2f} | {batched / fast:.2f} "
+                  f"| {s_ok} / {f_ok} / {b_ok} |", flush=True)
     if not args.no_experts:
         print()
         print(f"| task | expert success ({args.seeds} seeds) | mean episode length | horizon |")

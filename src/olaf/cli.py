@@ -224,7 +224,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
     torch.set_num_threads(args.threads)
     result = evaluate(args.policy, args.task, n=args.n, seed=args.seed, workers=args.workers,
-                      video_dir=args.video, videos=args.videos, fast=not args.stock)
+                      video_dir=args.video, videos=args.videos, fast=not args.stock, batch=args.batch)
     print(result.text())
     for path in result.videos:
         print(f"video: {path}")
@@ -395,6 +395,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=_positive_int, default=1, help="torch threads (default 1)")
     p.add_argument("--stock", action="store_true",
                    help="step stock robosuite, not olaf's fast path (the same results, slower)")
+    p.add_argument("--batch", type=_positive_int, default=1,
+                   help="environments per worker, their actions in shared forward passes (faster for the "
+                        "transformer; every --batch >= 2 gives the same results, which differ at round-off "
+                        "from --batch 1's)")
     p.set_defaults(func=_cmd_eval)
 
     p = sub.add_parser("pretrain", help="demos + BC with the task's calibrated defaults (30-75%% success)")

@@ -19,7 +19,7 @@ from olaf.errors import OlafError
 from olaf.files import atomic_write
 from olaf.policies.base import BCPolicy, is_image_key
 from olaf.policies.checkpoint import PolicyInfo, load_policy
-from olaf.policies.runner import PolicyRunner
+from olaf.policies.runner import BatchedRunner, PolicyRunner
 from olaf.seeds import EVAL_SEED_BASE
 
 RolloutMap = Callable[[Callable[[tuple], Any], list[tuple]], list[Any]]
@@ -97,6 +97,41 @@ def rollout(env: TaskEnv, runner: PolicyRunner, seed: int, frames: list[np.ndarr
             "final_stage": result.stage if result else env.stages[0]}
 
 
+def batched_rollouts(envs: list[TaskEnv], runner: BatchedRunner, seeds: list[int],
+                     frames: dict[int, list[np.ndarray]] | None = None,
+                     on_episode: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
+    """:func:`rollout` for every seed, ``len(envs)`` at a time in lock step (an env takes the next
+    seed when its episode ends), each step's actions in one forward pass; in seed order."""
+    pending, live, episodes = list(seeds), {}, []
+
+    def start(slot: int) -> None:
+        seed = pending.pop(0)
+        obs = envs[slot].reset(seed=seed)
+        runner.reset(slot, seed)
+        runner.check_obs(obs)
+        live[slot] = (seed, obs)
+
+    for slot in range(min(len(envs), len(pending))):
+        start(slot)
+    while live:
+        actions = runner.act({slot: obs for slot, (_, obs) in live.items()})
+        for slot, action in actions.items():
+            env, (seed, _) = envs[slot], live[slot]
+            result = env.step(action)
+            live[slot] = (seed, result.obs)
+            if frames is not None and seed in frames:
+                frames[seed].append(result.obs["agentview_image"])
+            if result.done or env.t >= env.horizon:
+                episodes.append({"seed": seed, "success": bool(result.success), "length": env.t,
+                                 "final_stage": result.stage})
+                if on_episode is not None:
+                    on_episode(episodes[-1])
+                del live[slot]
+                if pending:
+                    start(slot)
+    return sorted(episodes, key=lambda e: e["seed"])
+
+
 def _write_video(path: Path, frames: list[np.ndarray], fps: int = 20) -> None:
     """H.264 MP4 of the frames, scaled 3x, encoded in this process with PyAV.
 
@@ -123,26 +158,43 @@ def _write_video(path: Path, frames: list[np.ndarray], fps: int = 20) -> None:
 
 
 def _run_seeds(policy: BCPolicy, task: str, seeds: list[int], horizon: int | None, video_dir: str | None,
-               video_seeds: set[int], progress: bool, fast: bool = True) -> tuple[list[dict[str, Any]], list[str]]:
-    env = make_eval_env(policy, task, horizon, video_dir is not None, fast)
-    runner = PolicyRunner(policy)
-    episodes, videos = [], []
-    for seed in tqdm(seeds, desc=f"eval {task}", unit="ep", disable=not progress, leave=False):
-        frames: list[np.ndarray] | None = [] if seed in video_seeds else None
-        episodes.append(rollout(env, runner, seed, frames))
+               video_seeds: set[int], progress: bool, fast: bool = True,
+               batch: int = 1) -> tuple[list[dict[str, Any]], list[str]]:
+    video = video_dir is not None
+    if batch > 1:
+        envs = [make_eval_env(policy, task, horizon, video, fast) for _ in range(min(batch, len(seeds)))]
+        clips: dict[int, list[np.ndarray]] = {seed: [] for seed in video_seeds if seed in seeds}
+        with tqdm(total=len(seeds), desc=f"eval {task} (x{len(envs)})", unit="ep", disable=not progress,
+                  leave=False) as bar:
+            episodes = batched_rollouts(envs, BatchedRunner(policy, len(envs)), seeds, clips if video else None,
+                                        on_episode=lambda _: bar.update())
+        for env in envs:
+            env.close()
+    else:
+        env = make_eval_env(policy, task, horizon, video, fast)
+        runner = PolicyRunner(policy)
+        episodes, clips = [], {}
+        for seed in tqdm(seeds, desc=f"eval {task}", unit="ep", disable=not progress, leave=False):
+            frames: list[np.ndarray] | None = [] if seed in video_seeds else None
+            episodes.append(rollout(env, runner, seed, frames))
+            if frames:
+                clips[seed] = frames
+        env.close()
+    videos = []
+    outcome = {e["seed"]: e["success"] for e in episodes}
+    for seed, frames in sorted(clips.items()):
         if frames:
-            path = Path(video_dir) / f"{task}_seed{seed}_{'success' if episodes[-1]['success'] else 'fail'}.mp4"
+            path = Path(video_dir) / f"{task}_seed{seed}_{'success' if outcome[seed] else 'fail'}.mp4"
             _write_video(path, frames)
             videos.append(str(path))
-    env.close()
     return episodes, videos
 
 
 def _worker(args: tuple) -> tuple[list[dict[str, Any]], list[str]]:
-    checkpoint, task, seeds, horizon, video_dir, video_seeds, fast = args
+    checkpoint, task, seeds, horizon, video_dir, video_seeds, fast, batch = args
     torch.set_num_threads(1)
     policy, _ = load_policy(checkpoint)
-    return _run_seeds(policy, task, seeds, horizon, video_dir, video_seeds, progress=False, fast=fast)
+    return _run_seeds(policy, task, seeds, horizon, video_dir, video_seeds, progress=False, fast=fast, batch=batch)
 
 
 def _process_map(worker: Callable[[tuple], Any], jobs: list[tuple]) -> list[Any]:
@@ -160,15 +212,21 @@ def _process_map(worker: Callable[[tuple], Any], jobs: list[tuple]) -> list[Any]
 def evaluate(checkpoint: str | Path, task: str | None = None, n: int = 50, seed: int = EVAL_SEED_BASE,
              horizon: int | None = None, workers: int = 1, video_dir: str | Path | None = None,
              videos: int = 3, progress: bool = True, rollouts: Rollouts | None = None,
-             fast: bool = True) -> EvalResult:
+             fast: bool = True, batch: int = 1) -> EvalResult:
     """Roll out the checkpoint's policy on ``n`` seeds (``seed``..``seed+n-1``), in ``workers``
     local processes, or as ``rollouts`` says (which then sets the workers).
 
     The result does not depend on where rollouts run: each episode is seeded by its own seed.
     ``fast=False`` steps stock robosuite instead of olaf's fast path (the same numbers, slower).
+    ``batch`` > 1 steps that many environments per worker and computes their actions in shared
+    forward passes (:class:`olaf.policies.runner.BatchedRunner`): faster for the transformer
+    policy; every ``batch`` >= 2 gives the same results (not depending on the workers either),
+    which differ at round-off from ``batch=1``'s (one-row inference): compare methods at one side.
     """
     if n < 1:
         raise OlafError(f"n must be >= 1, got {n}")
+    if batch < 1:
+        raise OlafError(f"batch must be >= 1, got {batch}")
     rollouts = rollouts or Rollouts(workers)
     workers = rollouts.workers
     policy, info = load_policy(checkpoint)
@@ -181,10 +239,11 @@ def evaluate(checkpoint: str | Path, task: str | None = None, n: int = 50, seed:
     start = time.time()
     vdir = None if video_dir is None else str(video_dir)
     if workers == 1:
-        episodes, written = _run_seeds(policy, task, seeds, horizon, vdir, video_seeds, progress, fast)
+        episodes, written = _run_seeds(policy, task, seeds, horizon, vdir, video_seeds, progress, fast, batch)
     else:
         chunks = [seeds[i::workers] for i in range(workers)]
-        jobs = [(str(Path(checkpoint).resolve()), task, c, horizon, vdir, video_seeds, fast) for c in chunks if c]
+        jobs = [(str(Path(checkpoint).resolve()), task, c, horizon, vdir, video_seeds, fast, batch)
+                for c in chunks if c]
         parts = (rollouts.map or _process_map)(_worker, jobs)
         episodes = sorted((e for part, _ in parts for e in part), key=lambda e: e["seed"])
         written = sorted(v for _, vs in parts for v in vs)

@@ -38,8 +38,18 @@ class GMMHead(nn.Module):
     def sample(self, features: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
         """A low-noise sample: a mode drawn by its weight (with ``generator``), then its mean."""
         means = self._means(features)
-        probs = torch.softmax(self.logits(features), dim=-1).reshape(-1, self.num_modes)
-        modes = torch.multinomial(probs, 1, generator=generator).reshape(features.shape[:-1])
+        probs = torch.softmax(self.logits(features), dim=-1)
+        return self._draw(means, probs, generator)
+
+    def sample_rows(self, features: torch.Tensor, generators: list[torch.Generator]) -> torch.Tensor:
+        """``sample`` for each of the first ``len(generators)`` rows (B, F) with its own generator:
+        the head runs once on the whole batch; each row draws as ``sample`` on that row alone."""
+        means = self._means(features)
+        probs = torch.softmax(self.logits(features), dim=-1)
+        return torch.cat([self._draw(means[r:r + 1], probs[r:r + 1], g) for r, g in enumerate(generators)])
+
+    def _draw(self, means: torch.Tensor, probs: torch.Tensor, generator: torch.Generator | None) -> torch.Tensor:
+        modes = torch.multinomial(probs.reshape(-1, self.num_modes), 1, generator=generator).reshape(probs.shape[:-1])
         index = modes[..., None, None].expand(*modes.shape, 1, self.action_dim)
         chosen = torch.gather(means, -2, index).squeeze(-2)
         noise = torch.randn(chosen.shape, generator=generator) * self.low_noise
