@@ -13,6 +13,7 @@ from olaf.critic.llm import LLMCritic
 from olaf.critic.proposals import Proposal
 from olaf.data.hdf5 import iter_episodes
 from olaf.data.validate import check_dataset
+from olaf.errors import OlafError
 from olaf.relabel import RelabelConfig, audit_path, relabel
 
 sys.path.insert(0, str(Path(__file__).parent / "critic"))
@@ -142,6 +143,30 @@ def test_relabel_settings_name_their_non_default_fields() -> None:
     assert RelabelConfig(critic="openai", protocol="structured", temperature=0.0).key() == \
         "openai_onedim_original_basic_s0.2_structured_t0"
     assert RelabelConfig(critic=None).resolved("keyword").critic == "keyword"
+    assert RelabelConfig(critic="oracle", window="stop").key() == "oracle_onedim_original_basic_s0.2_winstop"
+
+
+def test_the_papers_window_gives_all_k_steps_the_one_chosen_action(can_interactions: Path, tmp_path: Path) -> None:
+    out = tmp_path / "stop.hdf5"
+    relabel(can_interactions, out, RelabelConfig(critic="keyword", window="stop"), progress=False, cache_dir=None)
+    before = dict(iter_episodes(can_interactions))
+    checked = 0
+    for name, episode in iter_episodes(out):
+        original = before[name]
+        for stop in original.tables["corrections"]["step"]:
+            window = np.arange(max(0, stop - 15), stop)
+            if not len(window):
+                continue
+            move = Proposal().move(int(episode.extras["relabel_candidate"][window[-1]]),
+                                   float(episode.actions[window[-1], 6]))
+            expected = np.clip(original.actions[window[-1], :6] + move[:6], -1, 1)  # the stop's action + the move
+            assert np.allclose(episode.actions[window, :6], expected)  # on every step of the window
+            checked += 1
+    assert checked >= 1
+    with pytest.raises(OlafError, match="window 'stop'.*needs mode 'basic'"):
+        RelabelConfig(window="stop", mode="full")
+    with pytest.raises(OlafError, match="unknown window"):
+        RelabelConfig(window="all")
 
 
 def test_an_interaction_dataset_without_k_is_an_error_unless_k_is_given(can_interactions: Path,

@@ -47,18 +47,23 @@ from olaf.envs.base import TaskEnv
 from olaf.errors import OlafError
 
 MODES = ("basic", "full")
+WINDOWS = ("each", "stop")
 # The order a results key names the settings in (olaf.experiments); every field is listed.
-_KEY_ORDER = ("critic", "proposal", "mode", "scale", "feedback", "k", "protocol", "temperature")
+_KEY_ORDER = ("critic", "proposal", "mode", "scale", "feedback", "k", "window", "protocol", "temperature")
 _KEY_ALWAYS = ("critic", "proposal", "mode", "scale")
 _KEY_TOKENS = {"critic": str, "proposal": lambda v: v.replace("+", "_"), "mode": str, "scale": lambda v: f"s{v:g}",
-               "feedback": lambda v: "nofb", "k": lambda v: f"k{v}", "protocol": str,
+               "feedback": lambda v: "nofb", "k": lambda v: f"k{v}", "window": lambda v: f"win{v}", "protocol": str,
                "temperature": lambda v: f"t{v:g}"}
 
 
 @dataclass
 class RelabelConfig:
     """How the steps before each stop are relabeled: the one settings object of ``olaf relabel``,
-    an experiment method's ``relabel`` and the page's pipeline. The defaults are the paper's."""
+    an experiment method's ``relabel`` and the page's pipeline. The defaults are the paper's, but
+    ``window``: the paper gives all K steps the one action the critic chose at the stop
+    (``"stop"``: the stop's last policy action plus the move, constant over the window); olaf's
+    default has been to add the chosen move to each step's own action (``"each"``), and stays so
+    that earlier results and frozen configs keep their meaning. Basic mode only."""
 
     critic: str | None = None  # None: the default critic (embedded), or an experiment's "critic"
     proposal: str = DEFAULT_PROPOSAL
@@ -68,6 +73,7 @@ class RelabelConfig:
     feedback: bool = True  # False: the no-feedback variant (the correction is left out)
     k: int | None = None  # steps before each stop to relabel; None: the dataset's K
     temperature: float = DEFAULT_TEMPERATURE
+    window: str = "each"  # "each": the move on each step's own action; "stop": the paper's one action for all K
 
     def __post_init__(self) -> None:
         if self.critic is not None:
@@ -80,6 +86,10 @@ class RelabelConfig:
             raise OlafError(f"k must be >= 1, got {self.k}")
         if not 0.0 <= self.temperature <= 2.0:
             raise OlafError(f"temperature must be in [0, 2], got {self.temperature}")
+        if self.window not in WINDOWS:
+            raise OlafError(f"unknown window {self.window!r}; known: {', '.join(WINDOWS)}")
+        if self.window == "stop" and self.mode != "basic":
+            raise OlafError("window 'stop' (one action for all K steps) needs mode 'basic' (one query per stop)")
 
     def resolved(self, default_critic: str = DEFAULT_CRITIC) -> RelabelConfig:
         """These settings with the critic named (``default_critic`` where it was left out)."""
@@ -165,7 +175,8 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
             if not d.ok:
                 status[i] = int(RelabelStatus.FAILED)
                 continue
-            actions[i] = proposal.apply(episode.actions[i], d.index, d.grip, d.action_ints)
+            base = episode.actions[steps[-1] if config.window == "stop" else i]  # "stop": the query's original
+            actions[i] = proposal.apply(base, d.index, d.grip, d.action_ints)
             status[i] = int(RelabelStatus.RELABELED)
             candidate[i] = -1 if d.index is None else d.index
         first = decisions[steps[0]] if steps else None
