@@ -149,7 +149,7 @@ def _cmd_relabel(args: argparse.Namespace) -> int:
 
     config = RelabelConfig(critic=args.critic, proposal=args.proposal, scale=args.scale, mode=args.mode,
                            protocol=args.protocol, feedback=not args.no_feedback, k=args.k,
-                           temperature=args.temperature)
+                           temperature=args.temperature, window=args.window)
     summary = relabel(args.interactions, args.out, config, overwrite=args.overwrite,
                       cache_dir=None if args.no_cache else args.cache, options=_critic_options(args.option))
     print(summary.text())
@@ -442,7 +442,7 @@ def build_parser() -> argparse.ArgumentParser:
     from olaf.critic.base import PROTOCOLS
     from olaf.critic.cache import DEFAULT_CACHE
     from olaf.critic.proposals import PROPOSALS
-    from olaf.relabel import MODES, RelabelConfig
+    from olaf.relabel import MODES, WINDOWS, RelabelConfig
 
     relabel_defaults = RelabelConfig()
 
@@ -466,6 +466,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="LLM answer protocol (openai; default %(default)s)")
     p.add_argument("--k", type=_positive_int, help="steps before each stop (default: the dataset's K)")
     p.add_argument("--temperature", type=float, default=relabel_defaults.temperature)
+    p.add_argument("--window", default=relabel_defaults.window, choices=WINDOWS,
+                   help="each: the chosen move on each step's own action (default); stop: the paper's text, "
+                        "the stop's action plus the move on every step")
     p.add_argument("--overwrite", action="store_true")
     critic_args(p)
     p.set_defaults(func=_cmd_relabel)
