@@ -317,7 +317,8 @@ def test_report_pools_folders_of_one_config_on_disjoint_seeds(tiny_run: tuple[Pa
     assert "report in" in capsys.readouterr().out
     results = json.loads((tmp_path / "pooled" / "results.json").read_text())
     assert sorted({c["seed"] for c in results["cells"]}) == [1, 2] and not results["missing"]
-    assert len(results["cells"]) == 4 and results["runs"] == 2  # each folder's run counted once
+    runs = len(json.loads((out / "runs.json").read_text()))  # the tiny folder's runs (other tests rerun it)
+    assert len(results["cells"]) == 4 and results["runs"] == 2 * runs  # each folder's runs counted once
     # the same numbers as the two folders' cells taken together
     rates = [c["best_success_rate"] for c in results["cells"] if c["method"] == "BC (self-imitation)"]
     assert results["summary"]["can"]["BC (self-imitation)"]["rates"] == rates and len(rates) == 2
