@@ -164,12 +164,14 @@ def _run_seeds(policy: BCPolicy, task: str, seeds: list[int], horizon: int | Non
     if batch > 1:
         envs = [make_eval_env(policy, task, horizon, video, fast) for _ in range(min(batch, len(seeds)))]
         clips: dict[int, list[np.ndarray]] = {seed: [] for seed in video_seeds if seed in seeds}
-        with tqdm(total=len(seeds), desc=f"eval {task} (x{len(envs)})", unit="ep", disable=not progress,
-                  leave=False) as bar:
-            episodes = batched_rollouts(envs, BatchedRunner(policy, len(envs)), seeds, clips if video else None,
-                                        on_episode=lambda _: bar.update())
-        for env in envs:
-            env.close()
+        try:
+            with tqdm(total=len(seeds), desc=f"eval {task} (x{len(envs)})", unit="ep", disable=not progress,
+                      leave=False) as bar:
+                episodes = batched_rollouts(envs, BatchedRunner(policy, len(envs)), seeds,
+                                            clips if video else None, on_episode=lambda _: bar.update())
+        finally:
+            for env in envs:
+                env.close()
     else:
         env = make_eval_env(policy, task, horizon, video, fast)
         runner = PolicyRunner(policy)

@@ -26,6 +26,7 @@ from olaf.envs.expert import ScriptedExpert
 from olaf.envs.geometry import yaw_of
 from olaf.users import phrases
 from olaf.users.base import FEEDBACK_KINDS, Correction, User
+from olaf.users.human import TELEOP_SPEED
 
 DWELL_PHASES = ("close", "release", "lift")
 HOVER_PHASES = ("approach",)
@@ -190,8 +191,6 @@ class KeyboardOperator:
         self.steps = 0
 
     def choose(self, reference: np.ndarray) -> None:
-        from olaf.users.human import TELEOP_SPEED
-
         xyz = np.abs(reference[:3])
         order = [int(i) for i in np.argsort(-xyz, kind="stable") if xyz[i] > 1e-3]
         keys = [(i, TELEOP_SPEED * math.copysign(1.0, reference[i])) for i in order[:2]
