@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -13,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from olaf.errors import OlafError
-from olaf.experiments.config import PRESETS, load_config, slug
+from olaf.experiments.config import PRESETS, ExperimentConfig, load_config, slug
 from olaf.experiments.plan import plan
 from olaf.experiments.runner import run_experiment
 
@@ -342,3 +343,66 @@ def test_report_pools_folders_of_one_config_on_disjoint_seeds(tiny_run: tuple[Pa
         pool([tmp_path / "s1", tmp_path / "pooled"], tmp_path / "p2")
     assert main(["report", str(tmp_path / "s1"), str(tmp_path / "s2")]) == 2
     assert "name its folder with --out" in capsys.readouterr().err
+
+
+def test_paper_rows_hold_the_papers_numbers() -> None:
+    from olaf.experiments.paper import PAPER_ROWS, PAPER_TASKS
+
+    for row, values in PAPER_ROWS.items():
+        assert set(values) <= set(PAPER_TASKS), row
+        assert all(0 <= mean <= 100 and 0 <= std < 20 for mean, std in values.values()), row
+    # the paper prints some cells in two tables: they must agree
+    for setting, table in (("verbal only", "I"), ("verbal and intervention", "II")):
+        base = "I: BC (self-imitation)" if table == "I" else "II: BC (self-imitation)"
+        olaf = "I: OLAF (long feedback)" if table == "I" else "II: OLAF"
+        assert PAPER_ROWS[f"IV: BC ({setting})"]["square"] == PAPER_ROWS[base]["square"]
+        assert PAPER_ROWS[f"IV: Onedim + original ({setting})"]["square"] == PAPER_ROWS[olaf]["square"]
+        assert PAPER_ROWS[f"V: Basic ({setting})"]["square"] == PAPER_ROWS[olaf]["square"]
+    # against the paper's source, where this checkout sits beside it
+    tex = next((p / "shared" / "paper" / "olaf-paper.tex" for p in Path(__file__).resolve().parents
+                if (p / "shared" / "paper" / "olaf-paper.tex").exists()), None)
+    if tex is None:
+        pytest.skip("the paper's source is not beside this checkout")
+    text = tex.read_text()
+    tables = {"I": text.split("label{tab:verbal-only}")[0].rsplit("begin{tabular}", 1)[1],
+              "II": text.split("label{tab:with-intervention}")[0].rsplit("begin{tabular}", 1)[1]}
+    names = {"BC (self-imitation)": "BC (self-imitation)", "OLAF (no feedback)": r"\methodname{} (no feedback)",
+             "OLAF (short feedback)": r"\methodname{} (short feedback)",
+             "OLAF (long feedback)": r"\methodname{} (long feedback)", "OLAF": r"\methodname{}  &",
+             "HG-DAgger": "HG-DAgger", "IWR": "IWR", "Sirius": "Sirius~", "OLAF + Sirius": r"\methodname{} + Sirius"}
+    for row, values in PAPER_ROWS.items():
+        table, name = row.split(": ", 1)
+        if table not in tables:
+            continue
+        line = next(li for li in tables[table].splitlines() if li.strip().startswith(names[name].rstrip("&").strip())
+                    and (name != "OLAF" or names[name] in li))
+        numbers = [float(x) for x in re.findall(r"(\d+\.\d)", line)]
+        assert numbers == [v for task in PAPER_TASKS for v in values[task]], row
+
+
+def test_a_method_beside_its_paper_row(tiny_run: tuple[Path, dict], tmp_path: Path,
+                                       capsys: pytest.CaptureFixture[str]) -> None:
+    from olaf.cli import main
+
+    out, _ = tiny_run
+    _as_seed(out, tmp_path / "labelled", 3)
+    config = json.loads((tmp_path / "labelled" / "config.json").read_text())
+    rows = {"BC (self-imitation)": "I: BC (self-imitation)", "OLAF (long feedback)": "I: OLAF (long feedback)"}
+    labelled = config | {"methods": [m | {"paper": rows[m["name"]]} for m in config["methods"]]}
+    # a label, not a setting: the folder run without labels resumes under the labelled config
+    run_experiment(ExperimentConfig.from_dict(labelled), tmp_path / "labelled", workers=1, progress=False)
+    assert main(["report", str(tmp_path / "labelled")]) == 0
+    text = (tmp_path / "labelled" / "results.md").read_text()
+    table = text.split("Beside the paper's numbers")[1].split("Per seed")[0]
+    assert "| BC (self-imitation) | I: BC (self-imitation) |" in table and "| 73.6 ± 4.5 |" in table
+    # the paper's difference for long feedback on Can: 84.6 - 73.6
+    assert "| OLAF (long feedback) | I: OLAF (long feedback) |" in table and "| +11.0 |" in table
+    capsys.readouterr()
+    # a row the paper does not have is named, with the rows its table has
+    bad = config | {"methods": [m | {"paper": "I: OLAF (loud feedback)"} for m in config["methods"]]}
+    with pytest.raises(ValueError, match=r"'I: OLAF \(loud feedback\)' is not one of the paper's rows.*I: OLAF \(long"):
+        ExperimentConfig.from_dict(bad)
+    # the presets name rows that exist on their tasks
+    for name in ("table1", "table2", "table4", "table5", "demo"):
+        preset = load_config(name)
+        assert any(m.paper for m in preset.methods), name

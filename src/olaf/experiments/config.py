@@ -21,6 +21,7 @@ from olaf.critic.proposals import Proposal
 from olaf.data.interactions import DEFAULT_K
 from olaf.envs import TASKS
 from olaf.errors import OlafError
+from olaf.experiments.paper import check_paper_row
 from olaf.policies.weighting import check_scheme
 from olaf.relabel import RelabelConfig
 from olaf.seeds import check_pipeline_seed
@@ -45,10 +46,17 @@ class MethodSpec:
     feedback: str = "long"  # the simulated user's feedback kind in the interactions
     intervene: bool = False  # the user takes over after stopping (Table II)
     relabel: RelabelConfig | None = None  # its critic None: the experiment's critic
+    # the paper's row this method reproduces ("I: OLAF (long feedback)", olaf.experiments.paper), printed
+    # beside it in the report; a label, not a setting: methods that differ only in it are the same method
+    paper: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
         if not self.name.strip():
             raise ValueError("a method needs a name")
+        try:
+            check_paper_row(self.paper)
+        except OlafError as exc:
+            raise ValueError(f"method {self.name!r}: {exc}") from None
         check_scheme(self.scheme)
         if self.feedback not in FEEDBACK_KINDS:
             raise ValueError(f"method {self.name!r}: feedback must be one of {FEEDBACK_KINDS}, got {self.feedback!r}")

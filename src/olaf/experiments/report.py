@@ -13,6 +13,7 @@ from olaf.errors import OlafError
 from olaf.evaluate import mean_std
 from olaf.experiments.config import ExperimentConfig
 from olaf.experiments.layout import Layout, PooledLayout
+from olaf.experiments.paper import PAPER_PROTOCOL, paper_value
 from olaf.experiments.plan import plan
 from olaf.files import atomic_write, write_json
 from olaf.stats import PairedDifference, paired_bootstrap
@@ -194,6 +195,7 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
             cells = [results["paired"].get(task, {}).get(method.name) for task in tasks]
             lines.append(f"| {method.name} | " + " | ".join(PairedDifference(**c).text() if c else "-"
                                                           for c in cells) + " |")
+    lines += paper_lines(config, results)
     lines += ["", "Per seed (best success over checkpoints and its epoch, last, test success of that checkpoint "
               "where it was chosen on validation rollouts; training data: samples and share of batches per class):",
               "", "| Task | Method | Seed | Best | Epoch | Last | Test | Data |", "|---|---|---|---|---|---|---|---|"]
@@ -216,6 +218,44 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
     if results["missing"]:
         lines += ["", f"Unfinished: {len(results['missing'])} job(s) (rerun the same command to finish them)."]
     return "\n".join(lines) + "\n"
+
+
+def paper_lines(config: ExperimentConfig, results: dict[str, Any]) -> list[str]:
+    """The methods that name a paper row, beside it: success, and difference from the baseline
+    (ours paired by seed, with its interval where test rollouts are shared; the paper's a
+    difference of its means). Nothing where no method names a row on these tasks."""
+    rows = [m for m in config.methods if any(paper_value(m.paper, t) for t in config.tasks)]
+    if not rows:
+        return []
+    tasks = [t for t in config.tasks if any(paper_value(m.paper, t) for m in rows)]
+    head = "| Method | Paper's row | " + " | ".join(f"{t.capitalize()}: ours | {t.capitalize()}: paper" for t in tasks)
+    rule = "|---|---|" + "---|---|" * len(tasks)
+    lines = ["", f"Beside the paper's numbers ({PAPER_PROTOCOL}); ours as in the first table:", "", head + " |", rule]
+    for method in rows:
+        cells = []
+        for task in tasks:
+            entry = results["summary"][task][method.name]
+            paper = paper_value(method.paper, task)
+            cells += [mean_std(entry["rates"]) if entry["rates"] else "-",
+                      f"{paper[0]:.1f} ± {paper[1]:.1f}" if paper else "-"]
+        lines.append(f"| {method.name} | {method.paper} | " + " | ".join(cells) + " |")
+    base = config.methods[0]
+    lines += ["", f"Minus {base.name}, in points: ours paired by seed (mean [95% interval] where the test rollouts "
+              "are shared, else mean ± std over seeds), the paper's the difference of its means.", "",
+              head + " |", rule]
+    for method in rows:
+        if method is base:
+            continue
+        cells = []
+        for task in tasks:
+            paired = results.get("paired", {}).get(task, {}).get(method.name)
+            diffs = paired_differences(results, task, method.name, base.name)
+            ours = (PairedDifference(**paired).text() if paired
+                    else f"{diffs.mean():+.1f} ± {diffs.std():.1f}" if len(diffs) else "-")
+            mine, theirs = paper_value(method.paper, task), paper_value(base.paper, task)
+            cells += [ours, f"{mine[0] - theirs[0]:+.1f}" if mine and theirs else "-"]
+        lines.append(f"| {method.name} | {method.paper} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def plot_curves(config: ExperimentConfig, results: dict[str, Any], layout: Layout) -> list[Path]:

@@ -23,6 +23,16 @@ from olaf.experiments.stages import run_stage
 from olaf.files import write_json
 
 
+def _settings(config: dict[str, Any]) -> dict[str, Any]:
+    """A config's dict without the methods' paper labels (olaf.experiments.paper): they name the
+    paper's row a method is printed beside and change nothing a stage computes."""
+    methods = config.get("methods")
+    if not isinstance(methods, list):
+        return config
+    return config | {"methods": [{k: v for k, v in m.items() if k != "paper"} if isinstance(m, dict) else m
+                                 for m in methods]}
+
+
 def save_config(config: ExperimentConfig, layout: Layout) -> None:
     """Write ``config.json``; a folder that has one must hold the same config (else start over elsewhere)."""
     path = layout.config
@@ -33,8 +43,9 @@ def save_config(config: ExperimentConfig, layout: Layout) -> None:
             saved = json.loads(json.dumps(ExperimentConfig.from_dict(saved).to_dict()))
         except (ValueError, TypeError, OlafError):
             pass  # not a config this version reads: compared as it is, so the keys that differ are named
-        if saved != current:
-            changed = sorted(k for k in set(saved) | set(current) if saved.get(k) != current.get(k))
+        if _settings(saved) != _settings(current):
+            saved, compared = _settings(saved), _settings(current)
+            changed = sorted(k for k in set(saved) | set(compared) if saved.get(k) != compared.get(k))
             raise OlafError(f"{path} holds a different experiment (keys {changed} differ); use another --out "
                             "or pass --overwrite to start over")
     write_json(path, current)
