@@ -158,6 +158,10 @@ def test_tiny_grid_runs_end_to_end_and_writes_its_tables(tiny_run: tuple[Path, d
     assert cells["BC (self-imitation)"]["data"] == cells["OLAF (long feedback)"]["data"]
     relabeled = next(d for d in results["data"] if "relabel" in d["key"])
     assert relabeled["relabeled_steps"] > 0 and relabeled["failed_stops"] == 0
+    # the critic's cost per stop is printed with it (Table V compares it between Basic and Full)
+    per_stop = relabeled["seconds"] / relabeled["stops"]
+    assert f"calls per stop {relabeled['critic_calls'] / relabeled['stops']:.2f}" in table
+    assert f"seconds per stop {per_stop:.2f}" in table
     marker = out / "can" / "seed0" / "olaf-long-feedback.done.json"
     assert json.loads(marker.read_text())["best_epoch"] in (1, 2)
 

@@ -205,10 +205,15 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
         lines.append(f"| {cell['task']} | {cell['method']} | {cell['seed']} | {cell['best_success_rate']:.0%} | "
                      f"{cell['best_epoch']} | {cell['last_success_rate']:.0%} | {test} | {mix} |")
     if results["data"]:
-        lines += ["", "Interaction and relabeled data:", "", "| Task | Seed | Dataset | Numbers |", "|---|---|---|---|"]
+        lines += ["", "Interaction and relabeled data (a relabeling's critic calls leave out answers its cache held; "
+                  "its seconds are the stage's wall time):", "",
+                  "| Task | Seed | Dataset | Numbers |", "|---|---|---|---|"]
         for d in results["data"]:
             keep = {k: v for k, v in d.items() if k in ("episodes", "stops", "successes", "interventions",
                                                          "relabeled_steps", "failed_stops", "critic_calls")}
+            if d.get("stops") and "critic_calls" in d and "seconds" in d:  # a relabeling: what the critic cost
+                keep |= {"calls per stop": f"{d['critic_calls'] / d['stops']:.2f}",
+                         "seconds per stop": f"{float(d['seconds']) / d['stops']:.2f}"}
             lines.append(f"| {d['task']} | {d['seed']} | {d['key']} | "
                          + ", ".join(f"{k} {v}" for k, v in keep.items()) + " |")
     secs = results["compute_seconds"]
