@@ -64,13 +64,12 @@ def test_browser_teach_session(can_policy: Path, can_demos: Path, tmp_path: Path
         options.add_argument(flag)
     browser = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
     try:
-        wait = WebDriverWait(browser, 60, poll_frequency=0.1)
         status = lambda: browser.find_element(By.ID, "status").text  # noqa: E731
         step = lambda: int(browser.find_element(By.ID, "step").text)  # noqa: E731
 
-        def until(condition, what: str) -> None:
+        def until(condition, what: str, seconds: float = 60) -> None:
             try:
-                wait.until(lambda b: condition())
+                WebDriverWait(browser, seconds, poll_frequency=0.1).until(lambda b: condition())
             except Exception:
                 raise AssertionError(f"waiting for {what}: status {status()!r}, step {step()}, "
                                      f"error {browser.find_element(By.ID, 'error').text!r}") from None
@@ -114,7 +113,9 @@ def test_browser_teach_session(can_policy: Path, can_demos: Path, tmp_path: Path
         browser.find_element(By.ID, "release").click()
         until(lambda: status() in ("running", "saved", "waiting"), "the release")
         browser.save_screenshot(str(tmp_path / "page.png"))
-        until(lambda: int(browser.find_element(By.ID, "saved").text) == 1, "the episode to be saved")
+        # the robot runs the rest of its episode first (up to ~280 steps at 60 Hz): on a loaded 2-core
+        # machine that took just over 60 s once (step 299 of 300 at the timeout), hence more time here
+        until(lambda: int(browser.find_element(By.ID, "saved").text) == 1, "the episode to be saved", 180)
         until(lambda: "yes" in browser.find_element(By.ID, "corrections").text, "the correction list")
         assert browser.find_element(By.ID, "episodes").text.count("\n") == 1  # header + the saved episode
     finally:

@@ -43,8 +43,8 @@ def save_config(config: ExperimentConfig, layout: Layout) -> None:
             saved = json.loads(json.dumps(ExperimentConfig.from_dict(saved).to_dict()))
         except (ValueError, TypeError, OlafError):
             pass  # not a config this version reads: compared as it is, so the keys that differ are named
-        if _settings(saved) != _settings(current):
-            saved, compared = _settings(saved), _settings(current)
+        saved, compared = _settings(saved), _settings(current)
+        if saved != compared:
             changed = sorted(k for k in set(saved) | set(compared) if saved.get(k) != compared.get(k))
             raise OlafError(f"{path} holds a different experiment (keys {changed} differ); use another --out "
                             "or pass --overwrite to start over")
