@@ -10,11 +10,12 @@ from __future__ import annotations
 import json
 import shutil
 import time
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
 from olaf.errors import OlafError
-from olaf.experiments.config import ExperimentConfig
+from olaf.experiments.config import ExperimentConfig, MethodSpec
 from olaf.experiments.executors import make_executor
 from olaf.experiments.layout import Layout
 from olaf.experiments.plan import plan
@@ -22,15 +23,18 @@ from olaf.experiments.report import write_report
 from olaf.experiments.stages import run_stage
 from olaf.files import write_json
 
+# a method's labels (its dataclass fields with compare=False, e.g. the paper's row it is printed
+# beside): they change nothing a stage computes, so a folder resumes whatever they say
+_METHOD_LABELS = frozenset(f.name for f in fields(MethodSpec) if not f.compare)
+
 
 def _settings(config: dict[str, Any]) -> dict[str, Any]:
-    """A config's dict without the methods' paper labels (olaf.experiments.paper): they name the
-    paper's row a method is printed beside and change nothing a stage computes."""
+    """A config's dict without the methods' labels."""
     methods = config.get("methods")
     if not isinstance(methods, list):
         return config
-    return config | {"methods": [{k: v for k, v in m.items() if k != "paper"} if isinstance(m, dict) else m
-                                 for m in methods]}
+    return config | {"methods": [{k: v for k, v in m.items() if k not in _METHOD_LABELS} if isinstance(m, dict)
+                                 else m for m in methods]}
 
 
 def save_config(config: ExperimentConfig, layout: Layout) -> None:
