@@ -254,12 +254,22 @@ def test_report_rewrites_tables_from_a_finished_folder(tiny_run: tuple[Path, dic
 
 @pytest.mark.slow
 def test_multi_round_olaf_collects_again_with_the_updated_policy(tmp_path: Path) -> None:
-    config = load_config("tiny", {"rounds": 2, "methods": [{"name": "OLAF", "scheme": "olaf", "relabel": {}}]})
+    retrain = {"epochs": 2, "steps_per_epoch": 5, "eval_every": 1, "eval_n": 1, "select": "validation", "test_n": 2}
+    config = load_config("tiny", {"rounds": 2, "retrain": retrain,
+                                  "methods": [{"name": "OLAF", "scheme": "olaf", "relabel": {}}]})
     assert [s.kind for s in plan(config)] == ["pretrain", "cell"]  # each cell collects its own data
     out = tmp_path / "rounds"
     results = run_experiment(config, out, workers=1, progress=False)
     (cell,) = results["cells"]
     assert [r["round"] for r in cell["rounds"]] == [1, 2]
+    # every round's chosen checkpoint is scored on the shared test rollouts; the cell's score is round 2's
+    for r, entry in enumerate(cell["rounds"], start=1):
+        assert len(entry["test_outcomes"]) == 2 and entry["test_seed"] == cell["test_seed"]
+        marker = json.loads((out / "can" / "seed0" / "olaf" / f"round{r}" / "test.done.json").read_text())
+        assert marker["test_outcomes"] == entry["test_outcomes"]
+    assert cell["test_outcomes"] == cell["rounds"][1]["test_outcomes"]
+    report = (out / "results.md").read_text()
+    assert "| Round 1 | Round 2 | Round 2 − round 1 |" in report and "| can | OLAF |" in report
     assert [p[0] for p in cell["curve"]] == [1, 2, 3, 4]  # round 2's epochs follow round 1's
     folder = out / "can" / "seed0" / "olaf"
     for r in (1, 2):

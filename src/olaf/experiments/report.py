@@ -196,6 +196,7 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
             lines.append(f"| {method.name} | " + " | ".join(PairedDifference(**c).text() if c else "-"
                                                           for c in cells) + " |")
     lines += paper_lines(config, results)
+    lines += round_lines(config, results)
     lines += ["", "Per seed (best success over checkpoints and its epoch, last, test success of that checkpoint "
               "where it was chosen on validation rollouts; training data: samples and share of batches per class):",
               "", "| Task | Method | Seed | Best | Epoch | Last | Test | Data |", "|---|---|---|---|---|---|---|---|"]
@@ -260,6 +261,41 @@ def paper_lines(config: ExperimentConfig, results: dict[str, Any]) -> list[str]:
             mine, theirs = paper_value(method.paper, task), paper_value(base.paper, task)
             cells += [ours, f"{mine[0] - theirs[0]:+.1f}" if mine and theirs else "-"]
         lines.append(f"| {method.name} | {method.paper} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def round_lines(config: ExperimentConfig, results: dict[str, Any]) -> list[str]:
+    """Multi-round OLAF, round by round: each round's score (its test score where validation chose
+    its checkpoint) and each later round minus round 1, paired by seed (and by test rollout, with
+    an interval, where every round was scored on the shared test rollouts). Nothing for one round."""
+    if config.rounds == 1:
+        return []
+    later = range(2, config.rounds + 1)
+    head = ("| Task | Method | " + " | ".join(f"Round {r}" for r in range(1, config.rounds + 1)) + " | "
+            + " | ".join(f"Round {r} − round 1" for r in later) + " |")
+    lines = ["", "Round by round (each round collects with the previous round's chosen checkpoint and trains on the "
+             "demos and every round's data so far); mean ± std over seeds, and the difference from round 1 in points "
+             "(mean [95% interval] where the rounds share test rollouts, else mean ± std over seeds):", "", head,
+             "|---|---|" + "---|" * (2 * config.rounds - 1)]
+    for task in config.tasks:
+        for method in config.methods:
+            cells = sorted((c for c in results["cells"] if c["task"] == task and c["method"] == method.name),
+                           key=lambda c: c["seed"])
+            cells = [c for c in cells if len(c.get("rounds", [])) == config.rounds]
+            if not cells:
+                continue
+            by_round = [[cell_score(c["rounds"][r - 1]) for c in cells] for r in range(1, config.rounds + 1)]
+            row = [mean_std(rates) for rates in by_round]
+            for r in later:
+                outcomes = [[c["rounds"][i - 1].get("test_outcomes") for c in cells] for i in (r, 1)]
+                if all(o is not None for o in outcomes[0] + outcomes[1]) and len({len(o) for o in outcomes[0]}) == 1:
+                    row.append(paired_bootstrap(np.array(outcomes[0]), np.array(outcomes[1])).text())
+                else:
+                    diffs = 100 * (np.array(by_round[r - 1]) - np.array(by_round[0]))
+                    row.append(f"{diffs.mean():+.1f} ± {diffs.std():.1f}")
+            seeds = len(config.seeds)
+            name = method.name + (f" ({len(cells)}/{seeds} seeds)" if len(cells) < seeds else "")
+            lines.append(f"| {task} | {name} | " + " | ".join(row) + " |")
     return lines
 
 

@@ -8,6 +8,7 @@ earlier try left there, except training, which resumes) and returns the numbers 
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -132,8 +133,10 @@ def cell_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
             metrics, data, policy = _round(ctx, stage, method, r, data, policy, start)
             epochs = metrics["epochs"][-1]["epoch"]
             curve += _curve(metrics, offset=(r - 1) * epochs)
-            rounds.append({"round": r, "best_success_rate": metrics["best_success_rate"],
-                           "best_epoch": metrics["best_epoch"]})
+            entry = {"round": r, "best_success_rate": metrics["best_success_rate"], "best_epoch": metrics["best_epoch"]}
+            if config.retrain.select == "validation":  # every round scored on the same test rollouts
+                entry |= _round_test(ctx, stage, metrics, layout.round_dir(stage.task, stage.seed, method.slug, r))
+            rounds.append(entry)
     if not metrics.get("evals"):
         raise OlafError(f"{stage.label}: training ran no evaluation")
     result = {"task": stage.task, "seed": stage.seed, "method": method.name,
@@ -142,9 +145,25 @@ def cell_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
               "final_loss": float(np.round(metrics["epochs"][-1]["loss"], 4)),
               "rollouts": ctx.rollouts.describe(), "data": metrics["data"]}
     if config.retrain.select == "validation":
-        last_round = layout.round_dir(stage.task, stage.seed, method.slug, config.rounds)
-        run = folder if config.rounds == 1 else last_round / "train"
-        result.update(_test(ctx, stage, metrics, run))
+        if config.rounds == 1:
+            result.update(_test(ctx, stage, metrics, folder))
+        else:  # the cell's score is its last round's
+            last = rounds[-1]
+            result.update({k: last[k] for k in ("selected_epoch", "validation_success_rate", "test_success_rate",
+                                                "test_seed", "test_outcomes")})
+    return result
+
+
+def _round_test(ctx: StageContext, stage: Stage, metrics: dict[str, Any], folder: Path) -> dict[str, Any]:
+    """One round's validation-chosen checkpoint on the test rollouts, kept in the round's folder so
+    a resumed cell does not roll them out again."""
+    marker = folder / "test.done.json"
+    if marker.exists():
+        saved = json.loads(marker.read_text())
+        if saved.get("selected_epoch") == metrics["best_epoch"]:
+            return saved
+    result = _test(ctx, stage, metrics, folder / "train")
+    write_json(marker, result)
     return result
 
 
