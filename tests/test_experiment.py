@@ -359,6 +359,44 @@ def test_report_pools_folders_of_one_config_on_disjoint_seeds(tiny_run: tuple[Pa
     assert "name its folder with --out" in capsys.readouterr().err
 
 
+def test_compare_pairs_two_folders_on_the_same_seeds(tiny_run: tuple[Path, dict], tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    from olaf.cli import main
+    from olaf.experiments.report import compare
+
+    out, _ = tiny_run
+    a, b = tmp_path / "a", tmp_path / "b"
+    _as_seed(out, a, 1)
+    _as_seed(out, b, 1)
+    config = json.loads((b / "config.json").read_text())
+    (b / "config.json").write_text(json.dumps(config | {"user": {"intervener": "keyboard"}}))
+    tested = {(a, "bc-self-imitation"): [1, 1, 0, 0], (b, "bc-self-imitation"): [0, 0, 0, 0],
+              (a, "olaf-long-feedback"): [1, 0, 1, 0], (b, "olaf-long-feedback"): [1, 0, 1, 0]}
+    for (folder, cell), outcomes in tested.items():
+        marker = folder / "can" / "seed1" / f"{cell}.done.json"
+        done = json.loads(marker.read_text())
+        marker.write_text(json.dumps(done | {"test_outcomes": outcomes, "test_seed": 7,
+                                             "test_success_rate": sum(outcomes) / 4}))
+    table = compare(a, b)
+    assert "Settings that differ: `user` {} vs {'intervener': 'keyboard'}" in table
+    rows = {line.split(" | ")[1]: line for line in table.splitlines() if line.startswith("| can |")}
+    assert "| 50.0 ± 0.0 | 0.0 ± 0.0 | +50.0 [" in rows["BC (self-imitation)"]
+    assert "1 seeds x 4 rollouts" in rows["BC (self-imitation)"]
+    assert "| +0.0 [+0.0, +0.0]" in rows["OLAF (long feedback)"]
+    # without shared test rollouts the seeds alone pair them, and the table says so
+    marker = b / "can" / "seed1" / "olaf-long-feedback.done.json"
+    marker.write_text(json.dumps(json.loads(marker.read_text()) | {"test_seed": 8}))
+    assert "no shared test rollouts" in compare(a, b).split("OLAF (long feedback)")[1]
+    assert main(["compare", str(a), str(b), "--out", str(tmp_path / "ab.md")]) == 0
+    assert (tmp_path / "ab.md").read_text() in capsys.readouterr().out
+    # nothing in common is named, not an empty table
+    (b / "config.json").write_text(json.dumps(config | {"methods": [{"name": "Other", "scheme": "uniform"}]}))
+    with pytest.raises(OlafError, match="no \\(task, method\\) in common"):
+        compare(a, b)
+    assert main(["compare", str(a), str(tmp_path / "nowhere")]) == 2
+    assert "not an experiment folder" in capsys.readouterr().err
+
+
 def test_paper_rows_hold_the_papers_numbers() -> None:
     from olaf.experiments.paper import PAPER_ROWS, PAPER_TASKS
 

@@ -326,6 +326,19 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from olaf.experiments.report import compare
+    from olaf.files import atomic_write
+
+    text = compare(args.a, args.b)
+    print(text)
+    if args.out:
+        with atomic_write(args.out) as tmp:
+            tmp.write_text(text)
+        print(f"written to {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from olaf.data.interactions import DEFAULT_K
     from olaf.policies.weighting import SCHEMES
@@ -527,6 +540,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("results", nargs="+", help="experiment results folder(s); several are pooled into --out")
     p.add_argument("--out", help="folder of a pooled report (config.json, sources.json, tables, plots)")
     p.set_defaults(func=_cmd_report)
+
+    p = sub.add_parser("compare", help="two experiment folders on the same seeds, method by method: "
+                                       "A - B paired by seed and test rollout, with 95%% intervals")
+    p.add_argument("a", help="experiment results folder A")
+    p.add_argument("b", help="experiment results folder B (the same seeds, another setting)")
+    p.add_argument("--out", type=_writable_file, help="also write the table (markdown) here")
+    p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser("export", help="write an olaf dataset in another format (LeRobotDataset v3.0)")
     p.add_argument("dataset", help="olaf dataset (demos, interactions or relabeled interactions)")

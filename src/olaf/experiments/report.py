@@ -116,8 +116,9 @@ def collect_results(config: ExperimentConfig, layout: Layout) -> dict[str, Any]:
     paired = {task: {m.name: paired_test(cells, task, m.name, config.methods[0].name).__dict__
                      for m in config.methods[1:] if paired_test(cells, task, m.name, config.methods[0].name)}
               for task in config.tasks}
+    by_seed = {task: {str(seed): rate for (t, seed), rate in pretrained.items() if t == task} for task in config.tasks}
     return {"name": config.name, "description": config.description, "summary": summary, "cells": cells,
-            "paired": paired, "data": stats, "missing": missing, "compute_seconds": seconds}
+            "paired": paired, "pretrained": by_seed, "data": stats, "missing": missing, "compute_seconds": seconds}
 
 
 def cell_score(cell: dict[str, Any]) -> float:
@@ -364,3 +365,53 @@ def write_report(config: ExperimentConfig, layout: Layout) -> dict[str, Any]:
     with atomic_write(layout.results_md) as tmp:
         tmp.write_text(markdown(config, results))
     return results
+
+
+def compare(folder_a: str | Path, folder_b: str | Path) -> str:
+    """Two experiment folders run on the same seeds, method by method: A's score minus B's for each
+    method both ran (by name), paired by seed and, where both scored the same test rollouts, by
+    rollout, with a 95% bootstrap interval. What sets the folders apart is named from their configs;
+    a seed's pairing is flagged where its pretrained policies differ. Markdown."""
+    (config_a, layout_a), (config_b, layout_b) = open_report(folder_a), open_report(folder_b)
+    a, b = collect_results(config_a, layout_a), collect_results(config_b, layout_b)
+    da, db = config_a.to_dict(), config_b.to_dict()
+    differ = sorted(k for k in da if k not in ("name", "description", "reasons", "methods") and da[k] != db[k])
+    tasks = [t for t in config_a.tasks if t in config_b.tasks]
+    names = [m.name for m in config_a.methods if m.name in {n.name for n in config_b.methods}]
+    if not tasks or not names:
+        raise OlafError(f"{folder_a} and {folder_b} have no (task, method) in common: tasks {config_a.tasks} vs "
+                        f"{config_b.tasks}, methods {[m.name for m in config_a.methods]} vs "
+                        f"{[m.name for m in config_b.methods]}")
+    lines = [f"# A: {config_a.name}", f"# B: {config_b.name}", "",
+             f"A = {Path(folder_a)}, B = {Path(folder_b)}. Settings that differ: "
+             + ("; ".join(f"`{k}` {da[k]!r} vs {db[k]!r}" for k in differ) or "none but the methods") + ".", ""]
+    same_method = {n: next(m for m in config_a.methods if m.name == n) == next(m for m in config_b.methods
+                                                                               if m.name == n) for n in names}
+    if not all(same_method.values()):
+        lines += ["Methods of one name run with other settings: "
+                  + ", ".join(n for n, same in same_method.items() if not same) + ".", ""]
+    lines += ["| Task | Method | Seeds | A | B | A − B, points |", "|---|---|---|---|---|---|"]
+    for task in tasks:
+        pretrained_a, pretrained_b = a["pretrained"].get(task, {}), b["pretrained"].get(task, {})
+        for name in names:
+            cells_a = {c["seed"]: c for c in a["cells"] if c["task"] == task and c["method"] == name}
+            cells_b = {c["seed"]: c for c in b["cells"] if c["task"] == task and c["method"] == name}
+            seeds = sorted(set(cells_a) & set(cells_b))
+            if not seeds:
+                lines.append(f"| {task} | {name} | none in common | - | - | - |")
+                continue
+            ra, rb = [cell_score(cells_a[s]) for s in seeds], [cell_score(cells_b[s]) for s in seeds]
+            shared = all("test_outcomes" in cells_a[s] and "test_outcomes" in cells_b[s]
+                         and cells_a[s]["test_seed"] == cells_b[s]["test_seed"] for s in seeds)
+            lengths = {len(c[s]["test_outcomes"]) for c in (cells_a, cells_b) for s in seeds} if shared else set()
+            if shared and len(lengths) == 1:
+                diff = paired_bootstrap(np.array([cells_a[s]["test_outcomes"] for s in seeds]),
+                                        np.array([cells_b[s]["test_outcomes"] for s in seeds])).text()
+            else:
+                d = 100 * (np.array(ra) - np.array(rb))
+                diff = f"{d.mean():+.1f} ± {d.std():.1f} (over seeds; no shared test rollouts)"
+            flag = [s for s in seeds if pretrained_a.get(str(s)) != pretrained_b.get(str(s))]
+            note = f" (pretrained policy differs on seed {', '.join(map(str, flag))})" if flag else ""
+            lines.append(f"| {task} | {name} | {', '.join(map(str, seeds))}{note} | {mean_std(ra)} | {mean_std(rb)} | "
+                         f"{diff} |")
+    return "\n".join(lines) + "\n"
