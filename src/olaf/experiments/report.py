@@ -130,13 +130,22 @@ def cell_score(cell: dict[str, Any]) -> float:
 def paired_test(cells: list[dict[str, Any]], task: str, method: str, base: str) -> PairedDifference | None:
     """``method`` - ``base`` on the test rollouts both scored (same pipeline seeds, same rollout
     seeds), with a bootstrap interval over seeds and rollouts; None without test outcomes."""
-    outcomes = {(c["method"], c["seed"]): c["test_outcomes"] for c in cells
-                if c["task"] == task and "test_outcomes" in c}
-    seeds = sorted(s for (name, s) in outcomes if name == method and (base, s) in outcomes)
-    if not seeds or len({len(outcomes[(method, s)]) for s in seeds} | {len(outcomes[(base, s)]) for s in seeds}) != 1:
+    def by_seed(name: str) -> dict[int, dict[str, Any]]:
+        return {c["seed"]: c for c in cells if c["task"] == task and c["method"] == name}
+
+    return paired_cells(by_seed(method), by_seed(base))
+
+
+def paired_cells(a: dict[int, dict[str, Any]], b: dict[int, dict[str, Any]]) -> PairedDifference | None:
+    """``a`` - ``b`` (cells or rounds by pipeline seed) on the test rollouts both scored: the seeds
+    where both have outcomes from the same rollout seeds; None where there are none, or their
+    numbers of rollouts differ."""
+    seeds = sorted(s for s in a if s in b and "test_outcomes" in a[s] and "test_outcomes" in b[s]
+                   and a[s].get("test_seed") == b[s].get("test_seed"))
+    if not seeds or len({len(a[s]["test_outcomes"]) for s in seeds} | {len(b[s]["test_outcomes"]) for s in seeds}) != 1:
         return None
-    return paired_bootstrap(np.array([outcomes[(method, s)] for s in seeds]),
-                            np.array([outcomes[(base, s)] for s in seeds]))
+    return paired_bootstrap(np.array([a[s]["test_outcomes"] for s in seeds]),
+                            np.array([b[s]["test_outcomes"] for s in seeds]))
 
 
 def paired_differences(results: dict[str, Any], task: str, method: str, base: str) -> np.ndarray:
@@ -288,9 +297,10 @@ def round_lines(config: ExperimentConfig, results: dict[str, Any]) -> list[str]:
             by_round = [[cell_score(c["rounds"][r - 1]) for c in cells] for r in range(1, config.rounds + 1)]
             row = [mean_std(rates) for rates in by_round]
             for r in later:
-                outcomes = [[c["rounds"][i - 1].get("test_outcomes") for c in cells] for i in (r, 1)]
-                if all(o is not None for o in outcomes[0] + outcomes[1]) and len({len(o) for o in outcomes[0]}) == 1:
-                    row.append(paired_bootstrap(np.array(outcomes[0]), np.array(outcomes[1])).text())
+                paired = paired_cells({c["seed"]: c["rounds"][r - 1] for c in cells},
+                                      {c["seed"]: c["rounds"][0] for c in cells})
+                if paired is not None and paired.seeds == len(cells):
+                    row.append(paired.text())
                 else:
                     diffs = 100 * (np.array(by_round[r - 1]) - np.array(by_round[0]))
                     row.append(f"{diffs.mean():+.1f} ± {diffs.std():.1f}")
@@ -401,12 +411,9 @@ def compare(folder_a: str | Path, folder_b: str | Path) -> str:
                 lines.append(f"| {task} | {name} | none in common | - | - | - |")
                 continue
             ra, rb = [cell_score(cells_a[s]) for s in seeds], [cell_score(cells_b[s]) for s in seeds]
-            shared = all("test_outcomes" in cells_a[s] and "test_outcomes" in cells_b[s]
-                         and cells_a[s]["test_seed"] == cells_b[s]["test_seed"] for s in seeds)
-            lengths = {len(c[s]["test_outcomes"]) for c in (cells_a, cells_b) for s in seeds} if shared else set()
-            if shared and len(lengths) == 1:
-                diff = paired_bootstrap(np.array([cells_a[s]["test_outcomes"] for s in seeds]),
-                                        np.array([cells_b[s]["test_outcomes"] for s in seeds])).text()
+            paired = paired_cells(cells_a, cells_b)
+            if paired is not None and paired.seeds == len(seeds):
+                diff = paired.text()
             else:
                 d = 100 * (np.array(ra) - np.array(rb))
                 diff = f"{d.mean():+.1f} ± {d.std():.1f} (over seeds; no shared test rollouts)"
