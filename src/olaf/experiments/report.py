@@ -387,7 +387,8 @@ def compare(folder_a: str | Path, folder_b: str | Path) -> str:
     da, db = config_a.to_dict(), config_b.to_dict()
     differ = sorted(k for k in da if k not in ("name", "description", "reasons", "methods") and da[k] != db[k])
     tasks = [t for t in config_a.tasks if t in config_b.tasks]
-    names = [m.name for m in config_a.methods if m.name in {n.name for n in config_b.methods}]
+    methods_a, methods_b = {m.name: m for m in config_a.methods}, {m.name: m for m in config_b.methods}
+    names = [name for name in methods_a if name in methods_b]
     if not tasks or not names:
         raise OlafError(f"{folder_a} and {folder_b} have no (task, method) in common: tasks {config_a.tasks} vs "
                         f"{config_b.tasks}, methods {[m.name for m in config_a.methods]} vs "
@@ -395,11 +396,9 @@ def compare(folder_a: str | Path, folder_b: str | Path) -> str:
     lines = [f"# A: {config_a.name}", f"# B: {config_b.name}", "",
              f"A = {Path(folder_a)}, B = {Path(folder_b)}. Settings that differ: "
              + ("; ".join(f"`{k}` {da[k]!r} vs {db[k]!r}" for k in differ) or "none but the methods") + ".", ""]
-    same_method = {n: next(m for m in config_a.methods if m.name == n) == next(m for m in config_b.methods
-                                                                               if m.name == n) for n in names}
-    if not all(same_method.values()):
-        lines += ["Methods of one name run with other settings: "
-                  + ", ".join(n for n, same in same_method.items() if not same) + ".", ""]
+    unlike = [name for name in names if methods_a[name] != methods_b[name]]
+    if unlike:
+        lines += ["Methods of one name run with other settings: " + ", ".join(unlike) + ".", ""]
     lines += ["| Task | Method | Seeds | A | B | A − B, points |", "|---|---|---|---|---|---|"]
     for task in tasks:
         pretrained_a, pretrained_b = a["pretrained"].get(task, {}), b["pretrained"].get(task, {})
