@@ -130,3 +130,24 @@ def test_no_feedback_reads_only_the_text_not_the_simulator_stage() -> None:
     assert decision.audit["reader"]["guessed_stage"] == "approach"
     assert decision.audit["move"] == ["y", 1]  # toward the can (10 cm to its left), not up as "lift" says
     assert resolve_motion(Intent(), privileged) == ("z", 1)
+
+
+def test_one_critic_reads_a_correction_once_even_without_a_disk_cache() -> None:
+    class CountingReader(KeywordReader):
+        model_id = "keyword-counting"
+
+        def __init__(self) -> None:
+            self.reads = 0
+
+        def read(self, text, scene):
+            self.reads += 1
+            return super().read(text, scene)
+
+    reader = CountingReader()
+    critic = GroundedCritic(reader, Proposal())  # no cache: Cache(None), as --no-cache gives
+    first = critic.decide(_query("Move to your left, please."))
+    again = [critic.decide(_query("Move to your left, please.")) for _ in range(14)]  # Full mode's other steps
+    other = critic.decide(_query("Go up."))
+    assert reader.reads == 2
+    assert critic.ledger.calls == 2 and critic.ledger.cache_hits == 14 and critic.ledger.queries == 16
+    assert all(d.index == first.index for d in again) and other.index != first.index

@@ -6,7 +6,9 @@ privileged intent: an upper bound for experiments). The scene turns the intent i
 an explicit direction maps to its move; "toward the can" to the move along which the can is
 farthest (sideways first while it is far below); a correction that names no motion to the move
 toward the stage's object. The reader's answer is cached (keyed by reader, model and text), so a
-rerun needs no model at all.
+rerun needs no model at all; within one critic it is also kept in memory, so Full mode's K queries
+about one correction (the same words, each step's own state) read the words once even where the
+disk cache is off (``--no-cache``).
 """
 
 from __future__ import annotations
@@ -105,6 +107,7 @@ class GroundedCritic:
         self.proposal = proposal
         self.cache = cache or Cache(None)
         self.ledger = Ledger()
+        self._read: dict[str, dict[str, Any]] = {}  # text -> the reader's answer, this critic's lifetime
 
     def _intent(self, query: Query) -> tuple[Intent, dict[str, Any]]:
         reference = isinstance(self.reader, OracleReader) and self.reader.reference
@@ -116,8 +119,9 @@ class GroundedCritic:
                                 "(a person's correction?)")
             return intent_from_simulated(query.privileged), {"source": "simulated user's intent"}
         key = cache_key({"reader": self.reader.model_id, "text": query.correction})
-        hit = self.cache.get(key)
+        hit = self._read.get(key) or self.cache.get(key)
         if hit is not None:
+            self._read[key] = hit
             self.ledger.cache_hits += 1
             intent = Intent(hit["gripper"], hit["motion"], hit["target"])
             if intent.motion in ("toward", "rotate", "none"):  # the object is the scene's business
@@ -127,7 +131,8 @@ class GroundedCritic:
         intent, detail = self.reader.read(query.correction, query.scene)
         self.ledger.calls += 1
         self.ledger.seconds += time.perf_counter() - start
-        self.cache.put(key, {**intent.to_dict(), "detail": detail})
+        self._read[key] = {**intent.to_dict(), "detail": detail}
+        self.cache.put(key, self._read[key])
         return intent, detail
 
     def decide(self, query: Query) -> Decision:
