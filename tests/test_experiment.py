@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -458,3 +459,22 @@ def test_a_method_beside_its_paper_row(tiny_run: tuple[Path, dict], tmp_path: Pa
     for name in ("table1", "table2", "table4", "table5", "demo"):
         preset = load_config(name)
         assert any(m.paper for m in preset.methods), name
+
+
+def test_compute_leaves_out_stages_copied_in_from_another_folder(tiny_run: tuple[Path, dict], tmp_path: Path) -> None:
+    from olaf.experiments.layout import Layout
+    from olaf.experiments.report import write_report
+
+    out, results = tiny_run
+    assert "pretrain" in results["compute_seconds"] and not results["copied_seconds"]  # all ran there
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    marker = copy / "can" / "seed0" / "pretrain.done.json"
+    done = json.loads(marker.read_text())
+    assert "finished_at" in done
+    marker.write_text(json.dumps(done | {"finished_at": done["finished_at"] - 86400}))  # finished a day earlier
+    again = write_report(load_config("tiny"), Layout(copy))
+    assert "pretrain" not in again["compute_seconds"]
+    assert again["copied_seconds"]["pretrain"] == pytest.approx(done["seconds"])
+    assert again["compute_seconds"]["cell"] == pytest.approx(results["compute_seconds"]["cell"])
+    assert "Copied in from other folders, not run here: pretrain" in (copy / "results.md").read_text()

@@ -108,9 +108,12 @@ def collect_results(config: ExperimentConfig, layout: Layout) -> dict[str, Any]:
         summary[task] = {name: {"rates": rates, "mean": float(np.mean(rates)) if rates else None,
                                 "std": float(np.std(rates)) if rates else None} for name, rates in rows.items()}
     seconds: dict[str, float] = {}
+    copied: dict[str, float] = {}
+    spans = run_spans(layout.read_runs())
     for s in stages:
         if done[s.label] is not None:
-            seconds[s.kind] = seconds.get(s.kind, 0.0) + float(done[s.label].get("seconds", 0.0))
+            where = copied if ran_elsewhere(done[s.label], spans) else seconds
+            where[s.kind] = where.get(s.kind, 0.0) + float(done[s.label].get("seconds", 0.0))
     stats = [done[s.label] | {"key": s.key, "task": s.task, "seed": s.seed}
              for s in finished if s.kind in ("interact", "relabel")]
     paired = {task: {m.name: paired_test(cells, task, m.name, config.methods[0].name).__dict__
@@ -118,7 +121,25 @@ def collect_results(config: ExperimentConfig, layout: Layout) -> dict[str, Any]:
               for task in config.tasks}
     by_seed = {task: {str(seed): rate for (t, seed), rate in pretrained.items() if t == task} for task in config.tasks}
     return {"name": config.name, "description": config.description, "summary": summary, "cells": cells,
-            "paired": paired, "pretrained": by_seed, "data": stats, "missing": missing, "compute_seconds": seconds}
+            "paired": paired, "pretrained": by_seed, "data": stats, "missing": missing, "compute_seconds": seconds,
+            "copied_seconds": copied}
+
+
+def run_spans(runs: list[dict[str, Any]]) -> list[tuple[float, float]]:
+    """When each run of a folder ran, as (start, end) in seconds since the epoch; runs recorded
+    before their start time was kept (``started_at``) give none."""
+    return [(float(r["started_at"]), float(r["started_at"]) + float(r.get("seconds", 0.0)))
+            for r in runs if "started_at" in r]
+
+
+def ran_elsewhere(marker: dict[str, Any], spans: list[tuple[float, float]], slack: float = 5.0) -> bool:
+    """Whether a stage's marker was finished outside every run of this folder: copied in from
+    another folder (its seconds were spent there). A marker without a finish time, or a folder
+    without run times, counts as run here (as every marker did before both were kept)."""
+    finished = marker.get("finished_at")
+    if finished is None or not spans:
+        return False
+    return not any(start - slack <= float(finished) <= end + slack for start, end in spans)
 
 
 def cell_score(cell: dict[str, Any]) -> float:
@@ -231,6 +252,9 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
     lines += ["", "Compute (summed over jobs): " + ", ".join(f"{k} {v / 60:.1f} min" for k, v in secs.items())
               + f"; wall time {results.get('wall_seconds', 0) / 60:.1f} min over {results.get('runs', 0)} run(s) "
               "(resumed runs added up)."]
+    if results.get("copied_seconds"):
+        lines[-1] += (" Copied in from other folders, not run here: "
+                      + ", ".join(f"{k} {v / 60:.1f} min" for k, v in results["copied_seconds"].items()) + ".")
     if results["missing"]:
         lines += ["", f"Unfinished: {len(results['missing'])} job(s) (rerun the same command to finish them)."]
     return "\n".join(lines) + "\n"

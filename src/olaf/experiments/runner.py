@@ -74,7 +74,8 @@ def run_experiment(config: ExperimentConfig, out: str | Path, executor: str = "l
             pool.run(run_stage, config.to_dict(), str(layout.root), jobs, progress=progress)
     finally:  # tables of whatever has finished, also after a failure or Ctrl-C
         runs = [*layout.read_runs(), {"started": time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(start)),
-                                      "seconds": time.time() - start, "executor": executor, "workers": workers}]
+                                      "started_at": start, "seconds": time.time() - start,
+                                      "executor": executor, "workers": workers}]
         write_json(layout.runs, runs)
         results = write_report(config, layout)
     return results

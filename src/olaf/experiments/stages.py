@@ -225,5 +225,6 @@ def run_stage(config_dict: dict[str, Any], out: str, stage: Stage, progress: boo
     start = time.time()
     result = {"stage": stage.label, "seconds": 0.0, **STAGES[stage.kind](ctx, stage)}
     result["seconds"] = time.time() - start
+    result["finished_at"] = time.time()  # the report tells a stage run here from one copied in by it
     write_json(ctx.layout.done(stage), result)
     return result
