@@ -478,3 +478,29 @@ def test_compute_leaves_out_stages_copied_in_from_another_folder(tiny_run: tuple
     assert again["copied_seconds"]["pretrain"] == pytest.approx(done["seconds"])
     assert again["compute_seconds"]["cell"] == pytest.approx(results["compute_seconds"]["cell"])
     assert "Copied in from other folders, not run here: pretrain" in (copy / "results.md").read_text()
+
+
+def test_rounds_table_pairs_each_round_with_round_one_and_with_bc() -> None:
+    from olaf.experiments.report import round_lines
+
+    config = load_config("tiny", {"rounds": 2, "seeds": [0, 1],
+                                  "methods": [{"name": "BC", "scheme": "uniform"},
+                                              {"name": "OLAF", "scheme": "olaf", "relabel": {}}]})
+
+    def cell(method: str, seed: int, *outcomes: list[int]) -> dict:
+        rounds = [{"round": r, "test_outcomes": o, "test_seed": 7, "test_success_rate": sum(o) / len(o),
+                   "best_success_rate": 0.5} for r, o in enumerate(outcomes, start=1)]
+        return {"task": "can", "method": method, "seed": seed, "rounds": rounds}
+
+    cells = [cell("BC", 0, [1, 1, 0, 0], [1, 0, 0, 0]), cell("BC", 1, [1, 0, 0, 0], [0, 0, 0, 0]),
+             cell("OLAF", 0, [1, 1, 1, 0], [1, 1, 0, 0]), cell("OLAF", 1, [1, 1, 0, 0], [1, 0, 0, 0])]
+    lines = round_lines(config, {"cells": cells})
+    rows = [line for line in lines if line.startswith("| can |")]
+    assert rows[0].startswith("| can | BC | 37.5 ± 12.5 | 12.5 ± 12.5 | -25.0 [")
+    assert rows[1].startswith("| can | OLAF | 62.5 ± 12.5 | 37.5 ± 12.5 | -25.0 [")
+    assert "Minus BC in the same round" in "\n".join(lines)
+    assert rows[2].startswith("| can | OLAF | +25.0 [") and "| +25.0 [" in rows[2].split("rollouts)")[1]
+    # a seed without shared test rollouts: the per-seed differences, mean ± std
+    cells[3]["rounds"][0]["test_seed"] = 8
+    rows = [line for line in round_lines(config, {"cells": cells}) if line.startswith("| can |")]
+    assert rows[2].startswith("| can | OLAF | +25.0 ± 0.0 |")

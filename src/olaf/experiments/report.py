@@ -298,39 +298,57 @@ def paper_lines(config: ExperimentConfig, results: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _paired_rounds(a: dict[int, dict[str, Any]], b: dict[int, dict[str, Any]]) -> str:
+    """``a`` - ``b`` (rounds by seed) in points: with an interval where every seed shares test
+    rollouts, else mean ± std of the per-seed differences."""
+    paired = paired_cells(a, b)
+    if paired is not None and paired.seeds == len(a):
+        return paired.text()
+    diffs = 100 * np.array([cell_score(a[s]) - cell_score(b[s]) for s in sorted(a)])
+    return f"{diffs.mean():+.1f} ± {diffs.std():.1f}"
+
+
 def round_lines(config: ExperimentConfig, results: dict[str, Any]) -> list[str]:
     """Multi-round OLAF, round by round: each round's score (its test score where validation chose
     its checkpoint) and each later round minus round 1, paired by seed (and by test rollout, with
-    an interval, where every round was scored on the shared test rollouts). Nothing for one round."""
+    an interval, where every round was scored on the shared test rollouts); then each method minus
+    the first method (BC) round by round, on the seeds both finished. Nothing for one round."""
     if config.rounds == 1:
         return []
-    later = range(2, config.rounds + 1)
-    head = ("| Task | Method | " + " | ".join(f"Round {r}" for r in range(1, config.rounds + 1)) + " | "
+    rounds, later = range(1, config.rounds + 1), range(2, config.rounds + 1)
+    head = ("| Task | Method | " + " | ".join(f"Round {r}" for r in rounds) + " | "
             + " | ".join(f"Round {r} − round 1" for r in later) + " |")
     lines = ["", "Round by round (each round collects with the previous round's chosen checkpoint and trains on the "
              "demos and every round's data so far); mean ± std over seeds, and the difference from round 1 in points "
              "(mean [95% interval] where the rounds share test rollouts, else mean ± std over seeds):", "", head,
              "|---|---|" + "---|" * (2 * config.rounds - 1)]
+    base = config.methods[0].name
+    against: list[str] = []
     for task in config.tasks:
+        by_method = {}
         for method in config.methods:
-            cells = sorted((c for c in results["cells"] if c["task"] == task and c["method"] == method.name),
-                           key=lambda c: c["seed"])
-            cells = [c for c in cells if len(c.get("rounds", [])) == config.rounds]
+            cells = [c for c in results["cells"] if c["task"] == task and c["method"] == method.name
+                     and len(c.get("rounds", [])) == config.rounds]
             if not cells:
                 continue
-            by_round = [[cell_score(c["rounds"][r - 1]) for c in cells] for r in range(1, config.rounds + 1)]
-            row = [mean_std(rates) for rates in by_round]
-            for r in later:
-                paired = paired_cells({c["seed"]: c["rounds"][r - 1] for c in cells},
-                                      {c["seed"]: c["rounds"][0] for c in cells})
-                if paired is not None and paired.seeds == len(cells):
-                    row.append(paired.text())
-                else:
-                    diffs = 100 * (np.array(by_round[r - 1]) - np.array(by_round[0]))
-                    row.append(f"{diffs.mean():+.1f} ± {diffs.std():.1f}")
-            seeds = len(config.seeds)
-            name = method.name + (f" ({len(cells)}/{seeds} seeds)" if len(cells) < seeds else "")
+            by_method[method.name] = by_seed = {c["seed"]: c for c in cells}
+            seeds = sorted(by_seed)
+            row = [mean_std([cell_score(by_seed[s]["rounds"][r - 1]) for s in seeds]) for r in rounds]
+            row += [_paired_rounds({s: by_seed[s]["rounds"][r - 1] for s in seeds},
+                                   {s: by_seed[s]["rounds"][0] for s in seeds}) for r in later]
+            short = len(cells) < len(config.seeds)
+            name = method.name + (f" ({len(cells)}/{len(config.seeds)} seeds)" if short else "")
             lines.append(f"| {task} | {name} | " + " | ".join(row) + " |")
+        for name, by_seed in by_method.items():
+            seeds = sorted(s for s in by_seed if s in by_method.get(base, {})) if name != base else []
+            if seeds:
+                against.append(f"| {task} | {name} | " + " | ".join(
+                    _paired_rounds({s: by_seed[s]["rounds"][r - 1] for s in seeds},
+                                   {s: by_method[base][s]["rounds"][r - 1] for s in seeds}) for r in rounds) + " |")
+    if against:
+        lines += ["", f"Minus {base} in the same round, in points (paired as above):", "",
+                  "| Task | Method | " + " | ".join(f"Round {r}" for r in rounds) + " |",
+                  "|---|---|" + "---|" * config.rounds, *against]
     return lines
 
 
