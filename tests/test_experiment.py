@@ -478,6 +478,13 @@ def test_compute_leaves_out_stages_copied_in_from_another_folder(tiny_run: tuple
     assert again["copied_seconds"]["pretrain"] == pytest.approx(done["seconds"])
     assert again["compute_seconds"]["cell"] == pytest.approx(results["compute_seconds"]["cell"])
     assert "Copied in from other folders, not run here: pretrain" in (copy / "results.md").read_text()
+    # a run killed before it recorded its length still owns what it finished, up to the next run
+    runs = json.loads((copy / "runs.json").read_text())
+    killed = {"started": "", "started_at": done["finished_at"] - 86400 - 60, "executor": "local", "workers": 1}
+    (copy / "runs.json").write_text(json.dumps([killed, *runs]))
+    again = write_report(load_config("tiny"), Layout(copy))
+    assert again["compute_seconds"]["pretrain"] == pytest.approx(done["seconds"]) and not again["copied_seconds"]
+    assert again["killed_runs"] == 1 and "1 run(s) killed or still running" in (copy / "results.md").read_text()
 
 
 def test_rounds_table_pairs_each_round_with_round_one_and_with_bc() -> None:

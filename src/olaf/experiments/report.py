@@ -126,10 +126,20 @@ def collect_results(config: ExperimentConfig, layout: Layout) -> dict[str, Any]:
 
 
 def run_spans(runs: list[dict[str, Any]]) -> list[tuple[float, float]]:
-    """When each run of a folder ran, as (start, end) in seconds since the epoch; runs recorded
+    """When each run of a folder ran, as (start, end) in seconds since the epoch. A run killed
+    before it recorded its length reaches to the next run's start (or has no end). Runs recorded
     before their start time was kept (``started_at``) give none."""
-    return [(float(r["started_at"]), float(r["started_at"]) + float(r.get("seconds", 0.0)))
-            for r in runs if "started_at" in r]
+    starts = sorted(float(r["started_at"]) for r in runs if "started_at" in r)
+    spans = []
+    for r in runs:
+        if "started_at" not in r:
+            continue
+        start = float(r["started_at"])
+        if "seconds" in r:
+            spans.append((start, start + float(r["seconds"])))
+        else:
+            spans.append((start, min((s for s in starts if s > start), default=float("inf"))))
+    return spans
 
 
 def ran_elsewhere(marker: dict[str, Any], spans: list[tuple[float, float]], slack: float = 5.0) -> bool:
@@ -251,7 +261,8 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
     secs = results["compute_seconds"]
     lines += ["", "Compute (summed over jobs): " + ", ".join(f"{k} {v / 60:.1f} min" for k, v in secs.items())
               + f"; wall time {results.get('wall_seconds', 0) / 60:.1f} min over {results.get('runs', 0)} run(s) "
-              "(resumed runs added up)."]
+              "(resumed runs added up" + (f"; {results['killed_runs']} run(s) killed or still running "
+                                          "did not record theirs" if results.get("killed_runs") else "") + ")."]
     if results.get("copied_seconds"):
         lines[-1] += (" Copied in from other folders, not run here: "
                       + ", ".join(f"{k} {v / 60:.1f} min" for k, v in results["copied_seconds"].items()) + ".")
@@ -411,6 +422,7 @@ def write_report(config: ExperimentConfig, layout: Layout) -> dict[str, Any]:
     results = collect_results(config, layout)
     runs = layout.read_runs()
     results["wall_seconds"] = sum(float(r.get("seconds", 0.0)) for r in runs)  # over every (resumed) run
+    results["killed_runs"] = sum("started_at" in r and "seconds" not in r for r in runs)
     results["runs"] = len(runs)
     results["plots"] = [str(p) for p in plot_curves(config, results, layout)]
     write_json(layout.results_json, results)

@@ -64,6 +64,10 @@ def run_experiment(config: ExperimentConfig, out: str | Path, executor: str = "l
     layout.root.mkdir(parents=True, exist_ok=True)
     save_config(config, layout)
     start = time.time()
+    entry = {"started": time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(start)), "started_at": start,
+             "executor": executor, "workers": workers}
+    earlier = layout.read_runs()
+    write_json(layout.runs, [*earlier, entry])  # recorded now, so a run killed before its end still counts
     jobs = plan(config)
     if progress:
         cells = sum(job.kind == "cell" for job in jobs)
@@ -73,9 +77,6 @@ def run_experiment(config: ExperimentConfig, out: str | Path, executor: str = "l
         with make_executor(executor, workers=workers, address=address) as pool:
             pool.run(run_stage, config.to_dict(), str(layout.root), jobs, progress=progress)
     finally:  # tables of whatever has finished, also after a failure or Ctrl-C
-        runs = [*layout.read_runs(), {"started": time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(start)),
-                                      "started_at": start, "seconds": time.time() - start,
-                                      "executor": executor, "workers": workers}]
-        write_json(layout.runs, runs)
+        write_json(layout.runs, [*earlier, entry | {"seconds": time.time() - start}])
         results = write_report(config, layout)
     return results
