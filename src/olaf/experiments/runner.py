@@ -66,9 +66,9 @@ def run_experiment(config: ExperimentConfig, out: str | Path, executor: str = "l
     start = time.time()
     entry = {"started": time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(start)), "started_at": start,
              "executor": executor, "workers": workers}
+    jobs = plan(config)
     earlier = layout.read_runs()
     write_json(layout.runs, [*earlier, entry])  # recorded now, so a run killed before its end still counts
-    jobs = plan(config)
     if progress:
         cells = sum(job.kind == "cell" for job in jobs)
         print(f"experiment {config.name}: {len(config.tasks)} task(s) x {len(config.methods)} method(s) x "
