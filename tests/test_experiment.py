@@ -511,3 +511,48 @@ def test_rounds_table_pairs_each_round_with_round_one_and_with_bc() -> None:
     cells[3]["rounds"][0]["test_seed"] = 8
     rows = [line for line in round_lines(config, {"cells": cells}) if line.startswith("| can |")]
     assert rows[2].startswith("| can | OLAF | +25.0 ± 0.0 |")
+
+
+def test_a_cell_of_several_training_runs_scores_their_mean_on_the_shared_test_rollouts(
+        tiny_run: tuple[Path, dict], tmp_path: Path) -> None:
+    from olaf.seeds import VALIDATION_SEED_BASE
+
+    retrain = {"epochs": 2, "steps_per_epoch": 5, "eval_every": 1, "eval_n": 2, "select": "validation", "test_n": 3,
+               "train_runs": 2}
+    config = load_config("tiny", {"retrain": retrain})
+    out = tmp_path / "r"
+    shutil.copytree(tiny_run[0] / "can", out / "can")  # its pretraining and data; only the cells run again
+    for cell in config.methods:
+        shutil.rmtree(out / "can" / "seed0" / cell.slug)
+        (out / "can" / "seed0" / f"{cell.slug}.done.json").unlink()
+    results = run_experiment(config, out, workers=2, progress=False)
+    assert not results["missing"]
+    for cell in results["cells"]:
+        folder = out / "can" / "seed0" / slug(cell["method"])
+        runs = cell["train_runs"]
+        assert [r["train_seed"] for r in runs] == [0, 1000]  # run 0 is what a one-run cell trains
+        for run, where in zip(runs, (folder, folder / "run1"), strict=True):
+            assert json.loads((where / "config.json").read_text())["seed"] == run["train_seed"]
+            metrics = json.loads((where / "metrics.json").read_text())
+            assert {e["seed"] for e in metrics["evals"]} == {VALIDATION_SEED_BASE}
+            assert run["selected_epoch"] == metrics["best_epoch"] and len(run["test_outcomes"]) == 3
+        assert cell["test_success_rate"] == pytest.approx(sum(r["test_success_rate"] for r in runs) / 2)
+        assert cell["test_outcomes"] == pytest.approx([(a + b) / 2 for a, b in
+                                                       zip(runs[0]["test_outcomes"], runs[1]["test_outcomes"],
+                                                           strict=True)])
+    paired = results["paired"]["can"]["OLAF (long feedback)"]
+    assert paired["rollouts"] == 3 and 0 <= paired["p_value"] <= 1  # McNemar over the runs' own episodes
+    table = (out / "results.md").read_text()
+    assert "averaged over 2 training runs per cell" in table and "(runs " in table
+    # a cell redone after a crash keeps its runs' test rollouts: none is rolled out again
+    tests = sorted(out.glob("can/seed0/*/**/test.done.json"))
+    assert len(tests) == 4
+    stamps = [p.stat().st_mtime_ns for p in tests]
+    (out / "can" / "seed0" / "olaf-long-feedback.done.json").unlink()
+    again = run_experiment(config, out, workers=1, progress=False)
+    assert [p.stat().st_mtime_ns for p in tests] == stamps
+    assert again["paired"] == results["paired"]
+    with pytest.raises(OlafError, match="needs retrain.select 'validation'"):
+        load_config("tiny", {"retrain": {"train_runs": 2}})
+    with pytest.raises(OlafError, match="one round only"):
+        load_config("tiny", {"retrain": retrain, "rounds": 2})

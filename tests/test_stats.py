@@ -61,3 +61,16 @@ def test_wilson_interval_covers_the_true_rate_about_95_percent_of_the_time() -> 
 def test_wilson_interval_refuses_bad_input(successes: int, n: int, level: float) -> None:
     with pytest.raises(ValueError):
         wilson_interval(successes, n, level)
+
+
+def test_runs_of_a_cell_are_averaged_for_the_interval_and_paired_run_by_run_for_mcnemar() -> None:
+    rng = np.random.default_rng(3)
+    a = (rng.random((3, 2, 40)) < 0.6).astype(int)
+    b = (rng.random((3, 2, 40)) < 0.4).astype(int)
+    runs = paired_bootstrap(a, b)
+    mean = paired_bootstrap(a.mean(axis=1), b.mean(axis=1))
+    assert (runs.mean, runs.low, runs.high) == pytest.approx((mean.mean, mean.low, mean.high))
+    assert runs.p_value == pytest.approx(mcnemar_exact(a.ravel() > 0, b.ravel() > 0))
+    assert np.isnan(mean.p_value) and "p =" not in mean.text()  # averaged outcomes are no McNemar pairs
+    with pytest.raises(ValueError, match="seeds, runs, rollouts"):
+        paired_bootstrap(a, b[:, :1])

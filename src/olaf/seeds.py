@@ -4,7 +4,8 @@ A pipeline seed ``s`` (an experiment's seed, ``--seed``) gives demos ``s * 1000 
 episodes ``200000 + s * 10000 + i`` (the page's ``+ 5000``), and multi-round OLAF's round ``r``
 collects with pipeline seed ``s * 100 + r``. Evaluation rollouts use ``100000 + i`` for every
 policy, so that methods are compared on the same episodes; checkpoints are chosen on validation
-rollouts ``150000 + i``, which no score is reported on.
+rollouts ``150000 + i``, which no score is reported on. A cell's training runs seed the learner's
+random numbers (weights, batches), not episodes: run ``j`` trains with ``s + 1000 * j``.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ DEMO_SEED_STRIDE = 1_000  # demos of pipeline seed s: s * 1000 + i
 INTERACT_SEED_STRIDE = 10_000  # interaction episodes of pipeline seed s: 200000 + s * 10000 + i
 PAGE_SEED_OFFSET = 5_000  # episodes taught from the page, apart from the simulated user's
 ROUND_SEED_STRIDE = 100  # multi-round OLAF: round r of pipeline seed s collects with s * 100 + r
+TRAIN_SEED_STRIDE = 1_000  # a cell's training run j of pipeline seed s trains with s + 1000 * j
 
 
 MAX_PIPELINE_SEED = EVAL_SEED_BASE // DEMO_SEED_STRIDE - 1  # 99: demos of seed 100 would be evaluation seeds
@@ -43,3 +45,12 @@ def interaction_seed(seed: int, episode: int, page: bool = False) -> int:
 def round_seed(seed: int, round_index: int) -> int:
     """The pipeline seed round ``round_index`` (1, 2, ...) of multi-round OLAF collects with."""
     return seed * ROUND_SEED_STRIDE + round_index
+
+
+def train_seed(seed: int, run: int) -> int:
+    """The training seed (initial weights, batch order) of a cell's training run ``run`` (0, 1, ...)
+    on pipeline seed ``seed``. Run 0 trains with ``seed`` itself, as every cell did before a cell
+    could have several runs, so a one-run cell is the first run of a several-run one."""
+    if run < 0:
+        raise ValueError(f"training runs count from 0, got {run}")
+    return check_pipeline_seed(seed) + TRAIN_SEED_STRIDE * run

@@ -27,19 +27,30 @@ class PairedDifference:
     p_value: float  # McNemar's exact test over all paired episodes
 
     def text(self) -> str:
-        return (f"{self.mean:+.1f} [{self.low:+.1f}, {self.high:+.1f}] (p = {self.p_value:.3f}; "
+        # no p where the outcomes were averaged over training runs without the runs themselves
+        p = "" if math.isnan(self.p_value) else f"p = {self.p_value:.3f}; "
+        return (f"{self.mean:+.1f} [{self.low:+.1f}, {self.high:+.1f}] ({p}"
                 f"{self.seeds} seeds x {self.rollouts} rollouts)")
 
 
 def paired_bootstrap(a: np.ndarray, b: np.ndarray, n_boot: int = 10_000, level: float = 0.95,
                      seed: int = 0) -> PairedDifference:
     """``a - b`` in points for paired outcomes of shape (seeds, rollouts), with a hierarchical
-    bootstrap interval (seeds resampled, then rollouts within each resampled seed)."""
+    bootstrap interval (seeds resampled, then rollouts within each resampled seed).
+
+    Outcomes of shape (seeds, runs, rollouts) are cells of several training runs, each scored on
+    the same rollouts: the interval resamples seeds and rollouts of each rollout's success averaged
+    over the runs (a seed's runs stay together, so their spread enters through the seeds), and
+    McNemar's test pairs run ``j`` of ``a`` with run ``j`` of ``b`` (the same training seed)."""
     a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    if a.shape != b.shape or a.ndim != 2 or 0 in a.shape:
-        raise ValueError(f"paired outcomes need the same (seeds, rollouts) shape, got {a.shape} and {b.shape}")
+    if a.shape != b.shape or a.ndim not in (2, 3) or 0 in a.shape:
+        raise ValueError("paired outcomes need the same (seeds, rollouts) or (seeds, runs, rollouts) shape, "
+                         f"got {a.shape} and {b.shape}")
     if not 0 < level < 1:
         raise ValueError(f"level must be in (0, 1), got {level}")
+    episodes_a, episodes_b = a.ravel(), b.ravel()
+    if a.ndim == 3:
+        a, b = a.mean(axis=1), b.mean(axis=1)
     d = a - b
     seeds, rollouts = d.shape
     rng = np.random.default_rng(seed)
@@ -47,8 +58,10 @@ def paired_bootstrap(a: np.ndarray, b: np.ndarray, n_boot: int = 10_000, level: 
     pick_rollouts = rng.integers(0, rollouts, size=(n_boot, seeds, rollouts))
     boot = d[pick_seeds[..., None], pick_rollouts].mean(axis=(1, 2))
     low, high = np.quantile(boot, [(1 - level) / 2, 1 - (1 - level) / 2])
+    binary = np.isin(episodes_a, (0, 1)).all() and np.isin(episodes_b, (0, 1)).all()
+    p_value = mcnemar_exact(episodes_a > 0.5, episodes_b > 0.5) if binary else float("nan")
     return PairedDifference(100 * float(d.mean()), 100 * float(low), 100 * float(high), level, seeds, rollouts,
-                            mcnemar_exact(a.ravel() > 0.5, b.ravel() > 0.5))
+                            p_value)
 
 
 def mcnemar_exact(a: np.ndarray, b: np.ndarray) -> float:

@@ -83,6 +83,9 @@ class RetrainSpec:
     # and scored on test_n test rollouts that every method shares
     select: str = "best"
     test_n: int = 0
+    # training runs per cell, each with its own training seed (olaf.seeds.train_seed) on the same data,
+    # each choosing its checkpoint on validation; the cell scores their mean on the shared test rollouts
+    train_runs: int = 1
     device: str = "auto"  # where cells train (olaf.policies.device); rollouts stay on CPU workers
 
     def __post_init__(self) -> None:
@@ -93,7 +96,10 @@ class RetrainSpec:
         if (self.select == "validation") != (self.test_n > 0):
             raise ValueError("retrain.test_n (test rollouts) must be > 0 exactly when retrain.select is "
                              f"'validation', got select {self.select!r} and test_n {self.test_n}")
-        for name in ("eval_every", "eval_n"):
+        if self.train_runs > 1 and self.select != "validation":
+            raise ValueError(f"retrain.train_runs {self.train_runs} needs retrain.select 'validation' (each run "
+                             "chooses its checkpoint on validation rollouts and is scored on the shared test rollouts)")
+        for name in ("eval_every", "eval_n", "train_runs"):
             if getattr(self, name) < 1:
                 raise ValueError(f"retrain.{name} must be >= 1, got {getattr(self, name)}")
 
@@ -152,6 +158,9 @@ class ExperimentConfig:
         for name in ("interactions", "k", "rounds", "pretrain_eval_n"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.rounds > 1 and self.retrain.train_runs > 1:
+            raise ValueError(f"retrain.train_runs {self.retrain.train_runs} with rounds {self.rounds}: several "
+                             "training runs per cell are built for one round only (a round collects with one policy)")
         for method in self.methods:
             settings = self.relabel_settings(method)
             if settings is not None and settings.critic != "openai" and not Proposal(settings.proposal).chooses:

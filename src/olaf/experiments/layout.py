@@ -7,7 +7,8 @@ demo ask it; none builds a path by hand)::
     <root>/<task>/seed<s>/pretrain/demos.hdf5, policy/    the pretrain stage
     <root>/<task>/seed<s>/<key>.hdf5                      interaction sets and relabelings
     <root>/<task>/seed<s>/<key>.hdf5.critic.jsonl          a relabeling's audit log
-    <root>/<task>/seed<s>/<method>/                       a cell's training run
+    <root>/<task>/seed<s>/<method>/                       a cell's (first) training run
+    <root>/<task>/seed<s>/<method>/run<j>/                a cell's training run j > 0 (retrain.train_runs)
     <root>/<task>/seed<s>/<method>/round<r>/              multi-round OLAF: interactions, relabeled, train/
 """
 
@@ -93,6 +94,12 @@ class Layout:
 
     def cell_dir(self, task: str, seed: int, method_slug: str) -> Path:
         return self.seed_dir(task, seed) / method_slug
+
+    def train_run_dir(self, task: str, seed: int, method_slug: str, run: int) -> Path:
+        """Where a cell's training run ``run`` trains: the cell's folder for run 0 (a one-run cell's
+        place), ``run<j>/`` inside it for the others."""
+        cell = self.cell_dir(task, seed, method_slug)
+        return cell if run == 0 else cell / f"run{run}"
 
     def round_dir(self, task: str, seed: int, method_slug: str, round_index: int) -> Path:
         return self.cell_dir(task, seed, method_slug) / f"round{round_index}"

@@ -175,6 +175,10 @@ def paired_cells(a: dict[int, dict[str, Any]], b: dict[int, dict[str, Any]]) -> 
                    and a[s].get("test_seed") == b[s].get("test_seed"))
     if not seeds or len({len(a[s]["test_outcomes"]) for s in seeds} | {len(b[s]["test_outcomes"]) for s in seeds}) != 1:
         return None
+    runs = {len(c.get("train_runs", [])) for c in [*(a[s] for s in seeds), *(b[s] for s in seeds)]}
+    if len(runs) == 1 and runs != {0}:  # cells of several training runs, as many each: (seeds, runs, rollouts)
+        return paired_bootstrap(np.array([[r["test_outcomes"] for r in a[s]["train_runs"]] for s in seeds]),
+                                np.array([[r["test_outcomes"] for r in b[s]["train_runs"]] for s in seeds]))
     return paired_bootstrap(np.array([a[s]["test_outcomes"] for s in seeds]),
                             np.array([b[s]["test_outcomes"] for s in seeds]))
 
@@ -198,6 +202,9 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
         protocol = (f"Success rate on {retrain.test_n} test rollouts (seeds shared by every method) of the checkpoint "
                     f"chosen on validation rollouts (every {retrain.eval_every} epochs, {retrain.eval_n} rollouts "
                     f"each, their own seeds)")
+        if retrain.train_runs > 1:
+            protocol += (f", averaged over {retrain.train_runs} training runs per cell (one training seed each, "
+                         "each choosing its own checkpoint)")
     else:
         protocol = (f"Best success rate over checkpoints (every {retrain.eval_every} epochs, {retrain.eval_n} "
                     "rollouts each; optimistic: the same rollouts choose and score)")
@@ -239,13 +246,19 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
     lines += paper_lines(config, results)
     lines += round_lines(config, results)
     lines += ["", "Per seed (best success over checkpoints and its epoch, last, test success of that checkpoint "
-              "where it was chosen on validation rollouts; training data: samples and share of batches per class):",
+              "where it was chosen on validation rollouts, with each training run's where a cell has several; "
+              "training data: samples and share of batches per class):",
               "", "| Task | Method | Seed | Best | Epoch | Last | Test | Data |", "|---|---|---|---|---|---|---|---|"]
     for cell in sorted(results["cells"], key=lambda c: (tasks.index(c["task"]), names.index(c["method"]), c["seed"])):
         mix = ", ".join(f"{k} {v['samples']} ({v['share']:.0%})" for k, v in cell["data"].items())
         test = f"{cell['test_success_rate']:.0%}" if "test_success_rate" in cell else "-"
+        epoch = str(cell["best_epoch"])
+        if cell.get("train_runs"):  # a cell of several training runs: the mean, then each run's
+            runs = cell["train_runs"]
+            test += " (runs " + " / ".join(f"{100 * r['test_success_rate']:.0f}" for r in runs) + ")"
+            epoch = " / ".join(str(r["selected_epoch"]) for r in runs)
         lines.append(f"| {cell['task']} | {cell['method']} | {cell['seed']} | {cell['best_success_rate']:.0%} | "
-                     f"{cell['best_epoch']} | {cell['last_success_rate']:.0%} | {test} | {mix} |")
+                     f"{epoch} | {cell['last_success_rate']:.0%} | {test} | {mix} |")
     if results["data"]:
         lines += ["", "Interaction and relabeled data (a relabeling's critic calls leave out answers its cache held; "
                   "its seconds are the stage's wall time):", "",

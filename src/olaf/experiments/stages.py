@@ -24,7 +24,7 @@ from olaf.experiments.layout import Layout
 from olaf.experiments.plan import InteractJob, RelabelJob, Stage, data_key
 from olaf.files import write_json
 from olaf.relabel import RelabelConfig
-from olaf.seeds import EVAL_SEED_BASE, VALIDATION_SEED_BASE, round_seed
+from olaf.seeds import EVAL_SEED_BASE, VALIDATION_SEED_BASE, round_seed, train_seed
 
 
 class Interrupted(OlafError):
@@ -94,6 +94,7 @@ def relabel_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
 
 def _train(ctx: StageContext, task: str, seed: int, method: MethodSpec, data: list[str], out: Path,
            init: Path | None) -> dict[str, Any]:
+    """Train on ``data`` into ``out`` (resuming what is there); ``seed`` is the training seed."""
     from olaf.retrain import retrain_config
     from olaf.train import train
 
@@ -111,7 +112,8 @@ def _curve(metrics: dict[str, Any], offset: int = 0) -> list[list[float]]:
 
 
 def cell_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
-    """Retrain one method on one (task, seed); with ``rounds`` > 1, collect, relabel and retrain again."""
+    """Retrain one method on one (task, seed); with ``rounds`` > 1, collect, relabel and retrain again;
+    with ``retrain.train_runs`` > 1, train that many times (one training seed each) and average."""
     method = stage.job
     assert isinstance(method, MethodSpec)
     config, layout = ctx.config, ctx.layout
@@ -120,6 +122,9 @@ def cell_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
     demos = str(layout.demos(stage.task, stage.seed))
     pretrained = layout.pretrained_policy(stage.task, stage.seed)
     init = pretrained if config.retrain.init == "pretrained" else None
+    if config.rounds == 1 and config.retrain.train_runs > 1:
+        return _runs_cell(ctx, stage, method, [demos, str(layout.dataset(stage.task, stage.seed,
+                                                                         data_key(config, method)))], init)
     if config.rounds == 1:
         data = [demos, str(layout.dataset(stage.task, stage.seed, data_key(config, method)))]
         metrics = _train(ctx, stage.task, stage.seed, method, data, folder, init)
@@ -135,7 +140,8 @@ def cell_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
             curve += _curve(metrics, offset=(r - 1) * epochs)
             entry = {"round": r, "best_success_rate": metrics["best_success_rate"], "best_epoch": metrics["best_epoch"]}
             if config.retrain.select == "validation":  # every round scored on the same test rollouts
-                entry |= _round_test(ctx, stage, metrics, layout.round_dir(stage.task, stage.seed, method.slug, r))
+                round_dir = layout.round_dir(stage.task, stage.seed, method.slug, r)
+                entry |= _cached_test(ctx, stage, metrics, round_dir / "train", round_dir)
             rounds.append(entry)
     if not metrics.get("evals"):
         raise OlafError(f"{stage.label}: training ran no evaluation")
@@ -154,15 +160,48 @@ def cell_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
     return result
 
 
-def _round_test(ctx: StageContext, stage: Stage, metrics: dict[str, Any], folder: Path) -> dict[str, Any]:
-    """One round's validation-chosen checkpoint on the test rollouts, kept in the round's folder so
-    a resumed cell does not roll them out again."""
+def _runs_cell(ctx: StageContext, stage: Stage, method: MethodSpec, data: list[str],
+               init: Path | None) -> dict[str, Any]:
+    """A cell of several training runs on the same data, run ``j`` with training seed
+    :func:`~olaf.seeds.train_seed` ``(seed, j)``: each chooses its checkpoint on the validation
+    rollouts and is scored on the shared test rollouts (kept in its folder, so a resumed cell
+    rolls out none twice). The cell's numbers are the runs' means; ``test_outcomes`` is each test
+    rollout's success averaged over the runs, and ``train_runs`` keeps every run's own."""
+    runs = []
+    for run in range(ctx.config.retrain.train_runs):
+        out = ctx.layout.train_run_dir(stage.task, stage.seed, method.slug, run)
+        seed = train_seed(stage.seed, run)
+        metrics = _train(ctx, stage.task, seed, method, data, out, init)
+        if not metrics.get("evals"):
+            raise OlafError(f"{stage.label}: training run {run} ran no evaluation")
+        runs.append({"run": run, "train_seed": seed, "best_success_rate": metrics["best_success_rate"],
+                     "best_epoch": metrics["best_epoch"], "last_success_rate": metrics["last_success_rate"],
+                     "final_loss": float(np.round(metrics["epochs"][-1]["loss"], 4)), "curve": _curve(metrics),
+                     "data": metrics["data"], **_cached_test(ctx, stage, metrics, out, out)})
+    length = min(len(r["curve"]) for r in runs)
+    curve = [[runs[0]["curve"][i][0], float(np.mean([r["curve"][i][1] for r in runs]))] for i in range(length)]
+    mean = {key: float(np.mean([r[key] for r in runs]))
+            for key in ("best_success_rate", "last_success_rate", "final_loss", "validation_success_rate",
+                        "test_success_rate")}
+    return {"task": stage.task, "seed": stage.seed, "method": method.name, **mean,
+            "best_epoch": runs[0]["best_epoch"], "curve": curve,
+            "rounds": [{"round": 1, "best_success_rate": mean["best_success_rate"],
+                        "best_epoch": runs[0]["best_epoch"]}],
+            "rollouts": ctx.rollouts.describe(), "data": runs[0]["data"], "selected_epoch": runs[0]["selected_epoch"],
+            "test_seed": EVAL_SEED_BASE,
+            "test_outcomes": np.mean([r["test_outcomes"] for r in runs], axis=0).round(6).tolist(),
+            "train_runs": [{k: v for k, v in r.items() if k not in ("curve", "data")} for r in runs]}
+
+
+def _cached_test(ctx: StageContext, stage: Stage, metrics: dict[str, Any], run: Path, folder: Path) -> dict[str, Any]:
+    """A training run's validation-chosen checkpoint on the test rollouts, kept in ``folder``'s
+    ``test.done.json`` so that a resumed cell does not roll them out again."""
     marker = folder / "test.done.json"
     if marker.exists():
         saved = json.loads(marker.read_text())
         if saved.get("selected_epoch") == metrics["best_epoch"]:
             return saved
-    result = _test(ctx, stage, metrics, folder / "train")
+    result = _test(ctx, stage, metrics, run)
     write_json(marker, result)
     return result
 
