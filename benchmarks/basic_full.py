@@ -62,7 +62,8 @@ def pairs(folder: Path) -> list[tuple[str, Path, Path]]:
     for basic in sorted(folder.glob("*/seed*/*__relabel_*_basic_*.hdf5")):
         full = basic.with_name(basic.name.replace("_basic_", "_full_"))
         if full.exists():
-            found.append((f"{basic.parent.parent.name}/{basic.parent.name}", basic, full))
+            interactions = basic.name.split("__relabel_")[0]  # interact_long, interact_long_intv, ...
+            found.append((f"{basic.parent.parent.name}/{basic.parent.name}/{interactions}", basic, full))
     return found
 
 
@@ -74,7 +75,7 @@ def main() -> None:
     if not rows:
         raise SystemExit("no folder holds a Basic and a Full relabeling of one interaction dataset")
     keys = list(dict.fromkeys(k for _, row in rows for k in row))
-    print("| task/seed | " + " | ".join(keys) + " |")
+    print("| task/seed/interactions | " + " | ".join(keys) + " |")
     print("|---" * (len(keys) + 1) + "|")
     for where, row in rows:
         print(f"| {where} | " + " | ".join(f"{row[k]:.1f}" if isinstance(row.get(k), float) else str(row.get(k, 0))
