@@ -122,11 +122,10 @@ def cell_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
     demos = str(layout.demos(stage.task, stage.seed))
     pretrained = layout.pretrained_policy(stage.task, stage.seed)
     init = pretrained if config.retrain.init == "pretrained" else None
-    if config.rounds == 1 and config.retrain.train_runs > 1:
-        return _runs_cell(ctx, stage, method, [demos, str(layout.dataset(stage.task, stage.seed,
-                                                                         data_key(config, method)))], init)
     if config.rounds == 1:
         data = [demos, str(layout.dataset(stage.task, stage.seed, data_key(config, method)))]
+        if config.retrain.train_runs > 1:
+            return _runs_cell(ctx, stage, method, data, init)
         metrics = _train(ctx, stage.task, stage.seed, method, data, folder, init)
         rounds = [{"round": 1, "best_success_rate": metrics["best_success_rate"], "best_epoch": metrics["best_epoch"]}]
         curve = _curve(metrics)
