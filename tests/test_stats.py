@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from olaf.stats import mcnemar_exact, paired_bootstrap, wilson_interval
+from olaf.stats import mcnemar_exact, paired_bootstrap, t_interval, t_quantile, wilson_interval
 
 
 def test_the_interval_covers_a_known_difference_about_95_percent_of_the_time() -> None:
@@ -74,3 +74,32 @@ def test_runs_of_a_cell_are_averaged_for_the_interval_and_paired_run_by_run_for_
     assert np.isnan(mean.p_value) and "p =" not in mean.text()  # averaged outcomes are no McNemar pairs
     with pytest.raises(ValueError, match="seeds, runs, rollouts"):
         paired_bootstrap(a, b[:, :1])
+
+
+def test_t_quantile_matches_the_textbook_table() -> None:
+    for df, value in [(1, 12.706), (2, 4.303), (3, 3.182), (5, 2.571), (8, 2.306), (30, 2.042)]:
+        assert t_quantile(0.975, df) == pytest.approx(value, abs=1e-3)
+    assert t_quantile(0.995, 2) == pytest.approx(9.925, abs=1e-3)
+    low, high = t_interval(np.array([1.0, 2.0, 3.0]))
+    assert (low, high) == pytest.approx((2 - 4.303 / np.sqrt(3), 2 + 4.303 / np.sqrt(3)), abs=1e-3)
+    assert np.isnan(t_interval(np.array([1.0]))).all()
+    with pytest.raises(ValueError, match="df"):
+        t_quantile(0.975, 0)
+
+
+def test_with_three_seeds_whose_effects_differ_the_t_interval_covers_and_the_bootstrap_falls_short() -> None:
+    """The effect varies from seed to seed (as OLAF - BC does: its pretrained policy and
+    interactions differ), and the claim is about its mean over seeds. With three seeds the bootstrap
+    cannot reach past the most extreme seed and covers the mean far less than 95% of the time;
+    Student's t over the seeds' differences covers it about 95% of the time."""
+    rng = np.random.default_rng(3)
+    trials, boot_covered, t_covered = 300, 0, 0
+    for t in range(trials):
+        base_rate = rng.uniform(0.3, 0.5, size=(3, 1))
+        effect = rng.normal(0.05, 0.08, size=(3, 1))  # the truth is its mean, +5 points
+        u = rng.random((3, 100))
+        result = paired_bootstrap(u < base_rate + effect, u < base_rate, n_boot=1000, seed=t)
+        boot_covered += result.low <= 5.0 <= result.high
+        t_covered += result.t_low <= 5.0 <= result.t_high
+    assert t_covered >= 0.9 * trials
+    assert boot_covered <= t_covered - 0.1 * trials

@@ -4,8 +4,12 @@ Methods compared on the same pipeline seeds (same pretrained policy and interact
 same evaluation rollout seeds give paired 0/1 outcomes ``(seeds, rollouts)``. The difference is
 only a result with its uncertainty: :func:`paired_bootstrap` resamples seeds, then rollouts
 within each seed (both sources of noise), and :func:`mcnemar_exact` tests the per-episode
-pairs (how often one method succeeds where the other fails). :func:`wilson_interval` is the
-interval of one success rate (e.g. a pretrained policy's, over its evaluation rollouts).
+pairs (how often one method succeeds where the other fails). With few seeds the bootstrap's
+interval is too narrow (three seeds have only 10 distinct resamples, and it never reaches past the
+most extreme seed), so :func:`paired_bootstrap` also gives Student's t interval over the seeds'
+mean differences (each seed one observation, ``seeds - 1`` degrees of freedom), which widens as it
+should when seeds are few. :func:`wilson_interval` is the interval of one success rate (e.g. a
+pretrained policy's, over its evaluation rollouts).
 """
 
 from __future__ import annotations
@@ -25,11 +29,16 @@ class PairedDifference:
     seeds: int
     rollouts: int
     p_value: float  # McNemar's exact test over all paired episodes
+    # Student's t interval over the seeds' mean differences (NaN with one seed, and in results
+    # written before it existed)
+    t_low: float = math.nan
+    t_high: float = math.nan
 
     def text(self) -> str:
         # no p where the outcomes were averaged over training runs without the runs themselves
         p = "" if math.isnan(self.p_value) else f"p = {self.p_value:.3f}; "
-        return (f"{self.mean:+.1f} [{self.low:+.1f}, {self.high:+.1f}] ({p}"
+        t = "" if math.isnan(self.t_low) else f"; t over seeds [{self.t_low:+.1f}, {self.t_high:+.1f}]"
+        return (f"{self.mean:+.1f} [{self.low:+.1f}, {self.high:+.1f}]{t} ({p}"
                 f"{self.seeds} seeds x {self.rollouts} rollouts)")
 
 
@@ -60,8 +69,44 @@ def paired_bootstrap(a: np.ndarray, b: np.ndarray, n_boot: int = 10_000, level: 
     low, high = np.quantile(boot, [(1 - level) / 2, 1 - (1 - level) / 2])
     binary = np.isin(episodes_a, (0, 1)).all() and np.isin(episodes_b, (0, 1)).all()
     p_value = mcnemar_exact(episodes_a > 0.5, episodes_b > 0.5) if binary else float("nan")
+    t_low, t_high = t_interval(d.mean(axis=1), level)
     return PairedDifference(100 * float(d.mean()), 100 * float(low), 100 * float(high), level, seeds, rollouts,
-                            p_value)
+                            p_value, 100 * t_low, 100 * t_high)
+
+
+def t_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """Student's t interval of the mean of ``values`` (one per seed): mean -/+ t * sd / sqrt(n),
+    with ``n - 1`` degrees of freedom; (NaN, NaN) for fewer than two values."""
+    values = np.asarray(values, dtype=np.float64).ravel()
+    if not 0 < level < 1:
+        raise ValueError(f"level must be in (0, 1), got {level}")
+    n = len(values)
+    if n < 2:
+        return math.nan, math.nan
+    half = t_quantile(1 - (1 - level) / 2, n - 1) * float(values.std(ddof=1)) / math.sqrt(n)
+    return float(values.mean()) - half, float(values.mean()) + half
+
+
+def t_quantile(q: float, df: int) -> float:
+    """Student's t quantile for ``0.5 <= q < 1`` and ``df`` degrees of freedom, by bisection on its
+    CDF (Simpson's rule on the density; to ~1e-6, no SciPy needed)."""
+    if not 0.5 <= q < 1 or df < 1:
+        raise ValueError(f"need 0.5 <= q < 1 and df >= 1, got q={q}, df={df}")
+    log_c = math.lgamma((df + 1) / 2) - math.lgamma(df / 2) - 0.5 * math.log(df * math.pi)
+
+    def cdf(t: float) -> float:  # P(T <= t) for t >= 0
+        x = np.linspace(0.0, t, 4001)
+        f = np.exp(log_c - (df + 1) / 2 * np.log1p(x * x / df))
+        h = t / 4000
+        return 0.5 + h / 3 * float(f[0] + f[-1] + 4 * f[1:-1:2].sum() + 2 * f[2:-1:2].sum())
+
+    low, high = 0.0, 1.0
+    while cdf(high) < q:
+        high *= 2
+    for _ in range(60):
+        mid = (low + high) / 2
+        low, high = (mid, high) if cdf(mid) < q else (low, mid)
+    return (low + high) / 2
 
 
 def mcnemar_exact(a: np.ndarray, b: np.ndarray) -> float:

@@ -237,7 +237,9 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
         lines.append(f"| {method.name} | " + " | ".join(row) + " |")
     if any(results.get("paired", {}).get(task) for task in tasks):
         lines += ["", f"Difference from {base} on the shared test rollouts, in points: mean [95% bootstrap interval, "
-                  "seeds and rollouts resampled] (McNemar's exact p over the paired episodes).", "",
+                  "seeds and rollouts resampled]; Student's t 95% interval over the seeds' differences (each seed one "
+                  "observation: wider, and the one to trust, when seeds are few) (McNemar's exact p over the paired "
+                  "episodes).", "",
                   "| Method | " + " | ".join(t.capitalize() for t in tasks) + " |", "|---|" + "---|" * len(tasks)]
         for method in config.methods[1:]:
             cells = [results["paired"].get(task, {}).get(method.name) for task in tasks]
