@@ -103,3 +103,21 @@ def test_with_three_seeds_whose_effects_differ_the_t_interval_covers_and_the_boo
         t_covered += result.t_low <= 5.0 <= result.t_high
     assert t_covered >= 0.9 * trials
     assert boot_covered <= t_covered - 0.1 * trials
+
+
+def test_a_paired_difference_round_trips_through_strict_json_without_nan() -> None:
+    import json
+    import math
+
+    from olaf.stats import PairedDifference
+
+    rng = np.random.default_rng(0)
+    one_seed = paired_bootstrap(rng.random((1, 20)) < 0.5, rng.random((1, 20)) < 0.4, n_boot=200)
+    assert math.isnan(one_seed.t_low)  # one seed: no t interval
+    text = json.dumps(one_seed.to_json(), allow_nan=False)
+    back = PairedDifference.from_json(json.loads(text))
+    assert back.text() == one_seed.text() and "t over seeds" not in back.text()
+    old = {k: v for k, v in one_seed.to_json().items() if not k.startswith("t_")}  # written before the t interval
+    assert PairedDifference.from_json(old).text() == one_seed.text()
+    three = paired_bootstrap(rng.random((3, 20)) < 0.5, rng.random((3, 20)) < 0.4, n_boot=200)
+    assert "t over seeds [" in PairedDifference.from_json(json.loads(json.dumps(three.to_json()))).text()

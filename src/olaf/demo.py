@@ -70,7 +70,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         bc, olaf = summary[base], summary[method.name]
         paired = results.get("paired", {}).get(task, {}).get(method.name)
         if paired:  # test rollouts shared by both: the gap with its 95% interval
-            print(f"{method.name} - {base}: {PairedDifference(**paired).text()}.")
+            print(f"{method.name} - {base}: {PairedDifference.from_json(paired).text()}.")
         elif bc["mean"] is not None and olaf["mean"] is not None:
             gap = 100 * (olaf["mean"] - bc["mean"])
             print(f"{method.name} - {base}: {gap:+.1f} points (mean over {len(olaf['rates'])} seeds, best over "

@@ -34,6 +34,15 @@ class PairedDifference:
     t_low: float = math.nan
     t_high: float = math.nan
 
+    def to_json(self) -> dict[str, float | int | None]:
+        """Its fields for strict JSON: a NaN (no p, no t interval) as null."""
+        return {k: None if isinstance(v, float) and math.isnan(v) else v for k, v in self.__dict__.items()}
+
+    @classmethod
+    def from_json(cls, data: dict[str, float | int | None]) -> PairedDifference:
+        """The inverse of :meth:`to_json`; also reads results written before the t interval (or with NaN)."""
+        return cls(**{k: math.nan if v is None else v for k, v in data.items()})
+
     def text(self) -> str:
         # no p where the outcomes were averaged over training runs without the runs themselves
         p = "" if math.isnan(self.p_value) else f"p = {self.p_value:.3f}; "

@@ -116,7 +116,7 @@ def collect_results(config: ExperimentConfig, layout: Layout) -> dict[str, Any]:
             where[s.kind] = where.get(s.kind, 0.0) + float(done[s.label].get("seconds", 0.0))
     stats = [done[s.label] | {"key": s.key, "task": s.task, "seed": s.seed}
              for s in finished if s.kind in ("interact", "relabel")]
-    paired = {task: {m.name: paired_test(cells, task, m.name, config.methods[0].name).__dict__
+    paired = {task: {m.name: paired_test(cells, task, m.name, config.methods[0].name).to_json()
                      for m in config.methods[1:] if paired_test(cells, task, m.name, config.methods[0].name)}
               for task in config.tasks}
     by_seed = {task: {str(seed): rate for (t, seed), rate in pretrained.items() if t == task} for task in config.tasks}
@@ -238,12 +238,12 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
     if any(results.get("paired", {}).get(task) for task in tasks):
         lines += ["", f"Difference from {base} on the shared test rollouts, in points: mean [95% bootstrap interval, "
                   "seeds and rollouts resampled]; Student's t 95% interval over the seeds' differences (each seed one "
-                  "observation: wider, and the one to trust, when seeds are few) (McNemar's exact p over the paired "
+                  "observation; with few seeds the bootstrap is too narrow) (McNemar's exact p over the paired "
                   "episodes).", "",
                   "| Method | " + " | ".join(t.capitalize() for t in tasks) + " |", "|---|" + "---|" * len(tasks)]
         for method in config.methods[1:]:
             cells = [results["paired"].get(task, {}).get(method.name) for task in tasks]
-            lines.append(f"| {method.name} | " + " | ".join(PairedDifference(**c).text() if c else "-"
+            lines.append(f"| {method.name} | " + " | ".join(PairedDifference.from_json(c).text() if c else "-"
                                                           for c in cells) + " |")
     lines += paper_lines(config, results)
     lines += round_lines(config, results)
@@ -316,7 +316,7 @@ def paper_lines(config: ExperimentConfig, results: dict[str, Any]) -> list[str]:
         for task in tasks:
             paired = results.get("paired", {}).get(task, {}).get(method.name)
             diffs = paired_differences(results, task, method.name, base.name)
-            ours = (PairedDifference(**paired).text() if paired
+            ours = (PairedDifference.from_json(paired).text() if paired
                     else f"{diffs.mean():+.1f} ± {diffs.std():.1f}" if len(diffs) else "-")
             mine, theirs = paper_value(method.paper, task), paper_value(base.paper, task)
             cells += [ours, f"{mine[0] - theirs[0]:+.1f}" if mine and theirs else "-"]
