@@ -80,13 +80,17 @@ def make_eval_env(policy: BCPolicy, task: str, horizon: int | None, video: bool,
     return make_env(EnvConfig(task=task, horizon=horizon, cameras=cameras, fast=fast))
 
 
-def rollout(env: TaskEnv, runner: PolicyRunner, seed: int, frames: list[np.ndarray] | None = None) -> dict[str, Any]:
-    """One seeded episode; the policy's sampling is seeded by the same seed."""
+def rollout(env: TaskEnv, runner: PolicyRunner, seed: int, frames: list[np.ndarray] | None = None,
+            observations: list[dict[str, np.ndarray]] | None = None) -> dict[str, Any]:
+    """One seeded episode; the policy's sampling is seeded by the same seed. ``frames`` collects
+    the agent-view images, ``observations`` (a copy of) every observation the policy acted on."""
     obs = env.reset(seed=seed)
     runner.reset(seed)
     runner.check_obs(obs)
     result = None
     for _ in range(env.horizon):
+        if observations is not None:  # copies: an environment may reuse its observation buffers
+            observations.append({k: np.copy(v) for k, v in obs.items()})
         result = env.step(runner.act(obs))
         obs = result.obs
         if frames is not None:
