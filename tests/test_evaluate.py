@@ -26,6 +26,30 @@ def test_parallel_workers_give_the_same_result(can_policy: Path) -> None:
     assert one.episodes == two.episodes
 
 
+def test_a_rollout_records_the_observations_it_acted_on_and_scores_as_evaluate_does(can_policy: Path) -> None:
+    import numpy as np
+
+    from olaf.envs import make_env
+    from olaf.envs.base import EnvConfig
+    from olaf.evaluate import rollout
+    from olaf.policies.checkpoint import load_policy
+    from olaf.policies.runner import PolicyRunner
+
+    policy, _ = load_policy(can_policy)
+    env = make_env(EnvConfig(task="can", horizon=25))
+    try:
+        seen: list[dict] = []
+        episode = rollout(env, PolicyRunner(policy), 100_000, observations=seen)
+        first = env.reset(seed=100_000)
+    finally:
+        env.close()
+    assert episode == evaluate(can_policy, n=1, horizon=25, progress=False).episodes[0]
+    assert len(seen) == episode["length"]  # one per action taken
+    assert np.array_equal(seen[0]["robot0_eef_pos"], first["robot0_eef_pos"])
+    positions = np.array([o["robot0_eef_pos"] for o in seen])
+    assert np.abs(np.diff(positions, axis=0)).max() > 0  # copies, not one reused buffer
+
+
 def test_policy_from_another_task_is_refused(can_policy: Path) -> None:
     with pytest.raises(OlafError, match="trained for task 'can', not 'square'"):
         evaluate(can_policy, "square", n=1)
