@@ -127,6 +127,40 @@ def test_config_errors_name_the_problem(tmp_path: Path) -> None:
         load_config("tiny", {"user": {"reference": "oracle"}})
     with pytest.raises(OlafError, match="user: feedback is set per method"):
         load_config("tiny", {"user": {"feedback": "short"}})
+    with pytest.raises(OlafError, match="pretrain.demos: the number of demos M is the top-level 'demos'"):
+        load_config("tiny", {"pretrain": {"demos": 50}})
+    with pytest.raises(OlafError, match=r"pretrain: unknown setting\(s\) \['nois'\]; known: noise, jitter"):
+        load_config("tiny", {"pretrain": {"nois": 0.5}})
+    with pytest.raises(OlafError, match="pretrain.noise must be a number >= 0, got -0.1"):
+        load_config("tiny", {"pretrain": {"noise": -0.1}})
+    with pytest.raises(OlafError, match="pretrain.policy must be a registered policy, got 'mlp'"):
+        load_config("tiny", {"pretrain": {"policy": "mlp"}})
+    with pytest.raises(OlafError, match="pretrain.epochs must be an integer >= 1, got 2.5"):
+        load_config("tiny", {"pretrain": {"epochs": 2.5}})
+
+
+def test_pretraining_gets_the_configs_settings_beside_m(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import olaf.pretrain
+    from olaf.evaluate import Rollouts
+    from olaf.experiments.layout import Layout
+    from olaf.experiments.plan import Stage
+    from olaf.experiments.stages import StageContext, pretrain_stage
+
+    seen: dict = {}
+
+    def fake_pretrain(task: str, out: Path, **kwargs: object) -> dict:
+        seen.update(kwargs, task=task)
+        return {"last_success_rate": 0.5, "evals": []}
+
+    monkeypatch.setattr(olaf.pretrain, "pretrain", fake_pretrain)
+    config = load_config("tiny", {"demos": 50, "pretrain": {"noise": 0.6, "jitter": 0.02}})
+    ctx = StageContext(config, Layout(tmp_path), Rollouts())
+    stage = Stage("pretrain", "can", 0, "pretrain")
+    pretrain_stage(ctx, stage)
+    assert seen["task"] == "can" and seen["demos"] == 50 and seen["noise"] == 0.6 and seen["jitter"] == 0.02
+    seen.clear()
+    pretrain_stage(StageContext(load_config("tiny"), Layout(tmp_path), Rollouts()), stage)
+    assert seen["demos"] == 3 and "noise" not in seen  # the tiny preset's M, the task's calibrated noise
 
 
 @pytest.fixture(scope="module")

@@ -114,6 +114,9 @@ class ExperimentConfig:
     critic: str = DEFAULT_CRITIC
     critic_options: dict[str, Any] = field(default_factory=dict)
     demos: int | None = None  # M; None: the task's calibrated default
+    # the pretrained policy's other settings, replacing the task's calibrated ones
+    # (olaf.envs.base.PretrainDefaults): noise, jitter, policy, preset, epochs, steps_per_epoch
+    pretrain: dict[str, Any] = field(default_factory=dict)
     interactions: int = 100  # N per (task, seed, feedback kind)
     k: int = DEFAULT_K
     rounds: int = 1  # >1: collect again with each method's updated policy
@@ -152,6 +155,7 @@ class ExperimentConfig:
                 strict_from_dict(SimulatedUserConfig, self.user)
             except (TypeError, ValueError, OlafError) as exc:
                 raise ValueError(f"user: {exc}") from None
+        check_pretrain(self.pretrain)
         for key, why in self.reasons.items():
             if not isinstance(why, str) or not why.strip():
                 raise ValueError(f"reasons.{key} must be a non-empty line saying why, got {why!r}")
@@ -182,6 +186,33 @@ class ExperimentConfig:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+
+# what `pretrain` may replace, and what each must be (M is the top-level `demos`)
+PRETRAIN_SETTINGS = {"noise": "a number >= 0", "jitter": "a number >= 0", "policy": "a registered policy",
+                     "preset": "a preset name", "epochs": "an integer >= 1", "steps_per_epoch": "an integer >= 1"}
+
+
+def check_pretrain(settings: dict[str, Any]) -> None:
+    """Refuse a `pretrain` entry that pretraining would not take, naming the key and what it must be."""
+    from olaf.policies import POLICIES
+
+    if "demos" in settings:
+        raise ValueError("pretrain.demos: the number of demos M is the top-level 'demos'")
+    unknown = sorted(set(settings) - set(PRETRAIN_SETTINGS))
+    if unknown:
+        raise ValueError(f"pretrain: unknown setting(s) {unknown}; known: {', '.join(PRETRAIN_SETTINGS)}")
+    for key, value in settings.items():
+        if key in ("noise", "jitter"):
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool) and value >= 0
+        elif key in ("epochs", "steps_per_epoch"):
+            ok = isinstance(value, int) and not isinstance(value, bool) and value >= 1
+        elif key == "policy":
+            ok = isinstance(value, str) and value in POLICIES.names()
+        else:
+            ok = isinstance(value, str) and bool(value)
+        if not ok:
+            raise ValueError(f"pretrain.{key} must be {PRETRAIN_SETTINGS[key]}, got {value!r}")
 
 
 def load_config(source: str, overrides: dict[str, Any] | None = None) -> ExperimentConfig:

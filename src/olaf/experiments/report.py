@@ -209,7 +209,9 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
         protocol = (f"Best success rate over checkpoints (every {retrain.eval_every} epochs, {retrain.eval_n} "
                     "rollouts each; optimistic: the same rollouts choose and score)")
     lines += [f"{protocol}, mean ± std over seeds {config.seeds}; critic "
-              f"`{config.critic}`; M = {config.demos or 'task default'} demos, N = {config.interactions} "
+              f"`{config.critic}`; M = {config.demos or 'task default'} demos"
+              + "".join(f", pretraining {k} = {v}" for k, v in config.pretrain.items())
+              + f", N = {config.interactions} "
               f"interaction episodes, K = {config.k}. The pretrained policy is evaluated once "
               f"({config.pretrain_eval_n} rollouts)."
               + (" Simulated user: " + ", ".join(f"{k} = {v}" for k, v in config.user.items()) + "."

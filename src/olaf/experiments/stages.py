@@ -44,7 +44,7 @@ class StageContext:
 def pretrain_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
     from olaf.pretrain import pretrain
 
-    overrides = {} if ctx.config.demos is None else {"demos": ctx.config.demos}
+    overrides = dict(ctx.config.pretrain) | ({} if ctx.config.demos is None else {"demos": ctx.config.demos})
     metrics = pretrain(stage.task, ctx.layout.pretrain_dir(stage.task, stage.seed), seed=stage.seed,
                        eval_n=ctx.config.pretrain_eval_n, workers=ctx.rollouts.workers, overwrite=True,
                        progress=ctx.progress, **overrides)
