@@ -116,8 +116,8 @@ def collect_results(config: ExperimentConfig, layout: Layout) -> dict[str, Any]:
             where[s.kind] = where.get(s.kind, 0.0) + float(done[s.label].get("seconds", 0.0))
     stats = [done[s.label] | {"key": s.key, "task": s.task, "seed": s.seed}
              for s in finished if s.kind in ("interact", "relabel")]
-    paired = {task: {m.name: paired_test(cells, task, m.name, config.methods[0].name).to_json()
-                     for m in config.methods[1:] if paired_test(cells, task, m.name, config.methods[0].name)}
+    paired = {task: {m.name: d.to_json() for m in config.methods[1:]
+                     if (d := paired_test(cells, task, m.name, config.methods[0].name)) is not None}
               for task in config.tasks}
     by_seed = {task: {str(seed): rate for (t, seed), rate in pretrained.items() if t == task} for task in config.tasks}
     return {"name": config.name, "description": config.description, "summary": summary, "cells": cells,
