@@ -27,9 +27,7 @@ import torch
 from tqdm import tqdm
 
 from olaf.data.hdf5 import episode_names, open_dataset
-from olaf.envs import make_env
-from olaf.envs.base import EnvConfig
-from olaf.evaluate import rollout
+from olaf.evaluate import make_eval_env, rollout
 from olaf.policies.checkpoint import load_policy
 from olaf.policies.runner import PolicyRunner
 from olaf.stats import t_interval
@@ -61,7 +59,7 @@ def closest(path: np.ndarray, corrected: np.ndarray) -> float:
 
 def trajectories(checkpoint: Path, task: str, seeds: list[int], label: str) -> tuple[np.ndarray, list[np.ndarray]]:
     policy, _ = load_policy(checkpoint)
-    runner, env = PolicyRunner(policy), make_env(EnvConfig(task=task))
+    runner, env = PolicyRunner(policy), make_eval_env(policy, task, horizon=None, video=False)
     outcomes, paths = [], []
     try:
         for seed in tqdm(seeds, desc=label, unit="ep", leave=False):
