@@ -26,6 +26,34 @@ def test_every_preset_loads() -> None:
         assert config.methods and config.tasks
 
 
+BENCHMARK_CONFIGS = sorted((Path(__file__).parents[1] / "benchmarks").glob("*.json"))
+
+
+def test_every_benchmark_config_loads_and_plans() -> None:
+    assert BENCHMARK_CONFIGS, "no configs under benchmarks/"
+    for path in BENCHMARK_CONFIGS:
+        config = load_config(str(path))
+        assert config.methods and config.tasks, path.name
+        assert any(s.kind == "cell" for s in plan(config)), path.name
+
+
+def test_no_test_config_runs_a_development_seed() -> None:
+    """RESULTS calls seeds 'test seeds that no choice looked at': a config that is not a development
+    one (effect_dev_*) must not run a pipeline seed any development config of the same task ran."""
+    dev: dict[str, set[int]] = {}
+    configs = [(path, load_config(str(path))) for path in BENCHMARK_CONFIGS]
+    for path, config in configs:
+        if "_dev_" in path.name:
+            for task in config.tasks:
+                dev.setdefault(task, set()).update(config.seeds)
+    assert dev, "no development configs found"
+    for path, config in configs:
+        if "_dev_" not in path.name:
+            for task in config.tasks:
+                shared = dev.get(task, set()) & set(config.seeds)
+                assert not shared, f"{path.name} runs development seeds {sorted(shared)} on {task}"
+
+
 def test_table1_plan_shares_interactions_between_methods() -> None:
     config = load_config("table1")
     stages = plan(config)
