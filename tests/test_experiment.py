@@ -26,28 +26,29 @@ def test_every_preset_loads() -> None:
         assert config.methods and config.tasks
 
 
-BENCHMARK_CONFIGS = sorted((Path(__file__).parents[1] / "benchmarks").glob("*.json"))
+@pytest.fixture(scope="module")
+def benchmark_configs() -> list[tuple[Path, ExperimentConfig]]:
+    paths = sorted((Path(__file__).parents[1] / "benchmarks").glob("*.json"))
+    assert paths, "no configs under benchmarks/"
+    return [(path, load_config(str(path))) for path in paths]
 
 
-def test_every_benchmark_config_loads_and_plans() -> None:
-    assert BENCHMARK_CONFIGS, "no configs under benchmarks/"
-    for path in BENCHMARK_CONFIGS:
-        config = load_config(str(path))
+def test_every_benchmark_config_loads_and_plans(benchmark_configs: list[tuple[Path, ExperimentConfig]]) -> None:
+    for path, config in benchmark_configs:
         assert config.methods and config.tasks, path.name
         assert any(s.kind == "cell" for s in plan(config)), path.name
 
 
-def test_no_test_config_runs_a_development_seed() -> None:
+def test_no_test_config_runs_a_development_seed(benchmark_configs: list[tuple[Path, ExperimentConfig]]) -> None:
     """RESULTS calls seeds 'test seeds that no choice looked at': a config that is not a development
     one (effect_dev_*) must not run a pipeline seed any development config of the same task ran."""
     dev: dict[str, set[int]] = {}
-    configs = [(path, load_config(str(path))) for path in BENCHMARK_CONFIGS]
-    for path, config in configs:
+    for path, config in benchmark_configs:
         if "_dev_" in path.name:
             for task in config.tasks:
                 dev.setdefault(task, set()).update(config.seeds)
     assert dev, "no development configs found"
-    for path, config in configs:
+    for path, config in benchmark_configs:
         if "_dev_" not in path.name:
             for task in config.tasks:
                 shared = dev.get(task, set()) & set(config.seeds)

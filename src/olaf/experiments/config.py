@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import re
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -20,6 +20,7 @@ from olaf.critic import CRITICS, DEFAULT_CRITIC
 from olaf.critic.proposals import Proposal
 from olaf.data.interactions import DEFAULT_K
 from olaf.envs import TASKS
+from olaf.envs.base import PretrainDefaults
 from olaf.errors import OlafError
 from olaf.experiments.paper import check_paper_row
 from olaf.policies.weighting import check_scheme
@@ -188,9 +189,15 @@ class ExperimentConfig:
         return asdict(self)
 
 
-# what `pretrain` may replace, and what each must be (M is the top-level `demos`)
-PRETRAIN_SETTINGS = {"noise": "a number >= 0", "jitter": "a number >= 0", "policy": "a registered policy",
-                     "preset": "a preset name", "epochs": "an integer >= 1", "steps_per_epoch": "an integer >= 1"}
+# what `pretrain` may replace: PretrainDefaults' fields but M (the top-level `demos`) and its note
+PRETRAIN_KEPT = ("demos", "failures")
+RULES = {"float": "a number >= 0", "int": "an integer >= 1", "str": "a non-empty name"}
+
+
+def pretrain_settings() -> dict[str, str]:
+    """Each setting a config's `pretrain` may replace, with what it must be (from its field's type)."""
+    return {f.name: "a registered policy" if f.name == "policy" else RULES[str(f.type)]
+            for f in fields(PretrainDefaults) if f.name not in PRETRAIN_KEPT}
 
 
 def check_pretrain(settings: dict[str, Any]) -> None:
@@ -199,20 +206,22 @@ def check_pretrain(settings: dict[str, Any]) -> None:
 
     if "demos" in settings:
         raise ValueError("pretrain.demos: the number of demos M is the top-level 'demos'")
-    unknown = sorted(set(settings) - set(PRETRAIN_SETTINGS))
+    known = pretrain_settings()
+    unknown = sorted(set(settings) - set(known))
     if unknown:
-        raise ValueError(f"pretrain: unknown setting(s) {unknown}; known: {', '.join(PRETRAIN_SETTINGS)}")
+        raise ValueError(f"pretrain: unknown setting(s) {unknown}; known: {', '.join(known)}")
     for key, value in settings.items():
-        if key in ("noise", "jitter"):
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool) and value >= 0
-        elif key in ("epochs", "steps_per_epoch"):
-            ok = isinstance(value, int) and not isinstance(value, bool) and value >= 1
-        elif key == "policy":
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if key == "policy":
             ok = isinstance(value, str) and value in POLICIES.names()
+        elif known[key] == RULES["float"]:
+            ok = number and value >= 0
+        elif known[key] == RULES["int"]:
+            ok = number and isinstance(value, int) and value >= 1
         else:
             ok = isinstance(value, str) and bool(value)
         if not ok:
-            raise ValueError(f"pretrain.{key} must be {PRETRAIN_SETTINGS[key]}, got {value!r}")
+            raise ValueError(f"pretrain.{key} must be {known[key]}, got {value!r}")
 
 
 def load_config(source: str, overrides: dict[str, Any] | None = None) -> ExperimentConfig:
