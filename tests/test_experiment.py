@@ -619,3 +619,49 @@ def test_a_cell_of_several_training_runs_scores_their_mean_on_the_shared_test_ro
         load_config("tiny", {"retrain": {"train_runs": 2}})
     with pytest.raises(OlafError, match="one round only"):
         load_config("tiny", {"retrain": retrain, "rounds": 2})
+
+
+def test_an_archive_keeps_the_results_without_the_data(tiny_run: tuple[Path, dict], tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    from olaf.cli import main
+    from olaf.experiments.archive import archive
+    from olaf.experiments.report import open_report, write_report
+
+    out, _ = tiny_run
+    before = write_report(*open_report(out))
+    assert main(["archive", str(out), str(tmp_path / "kept")]) == 0
+    assert "finished stage(s)" in capsys.readouterr().out
+    kept = tmp_path / "kept"
+    assert not list(kept.rglob("*.hdf5")) and not list(kept.rglob("*.pt"))  # no data, no policies
+    assert sum(p.stat().st_size for p in kept.rglob("*") if p.is_file()) < 100_000
+    again = write_report(*open_report(kept))
+    for key in ("summary", "cells", "paired", "pretrained", "data", "missing", "compute_seconds"):
+        assert again[key] == before[key], key
+    # the archive pairs with another folder seed by seed, as the original does: no difference
+    assert main(["compare", str(out), str(kept)]) == 0
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| can |")]
+    assert len(rows) == 2 and all("| +0.0 ± 0.0" in row for row in rows)
+    # nothing runs into an archive (its stages are marked finished, their files are gone), not even over it
+    for overwrite in (False, True):
+        with pytest.raises(OlafError, match="is an archive of results"):
+            run_experiment(load_config("tiny"), kept, workers=1, overwrite=overwrite, progress=False)
+    assert kept.exists()
+    with pytest.raises(OlafError, match="exists"):
+        archive(out, kept)
+    with pytest.raises(OlafError, match="already an archive"):
+        archive(kept, tmp_path / "kept2")
+    with pytest.raises(OlafError, match="inside"):
+        archive(out, out / "kept")
+    with pytest.raises(OlafError, match="not an experiment folder"):
+        archive(tmp_path / "nowhere", tmp_path / "kept3")
+    assert not (tmp_path / "kept3").exists() and not list(tmp_path.glob(".kept*"))  # nothing half written
+    # archives of folders on other seeds pool like the folders
+    _as_seed(out, tmp_path / "s1", 1)
+    _as_seed(out, tmp_path / "s2", 2)
+    archive(tmp_path / "s1", tmp_path / "a1")
+    archive(tmp_path / "s2", tmp_path / "a2")
+    assert main(["report", str(tmp_path / "a1"), str(tmp_path / "a2"), "--out", str(tmp_path / "pooled")]) == 0
+    pooled = json.loads((tmp_path / "pooled" / "results.json").read_text())
+    assert sorted({c["seed"] for c in pooled["cells"]}) == [1, 2] and not pooled["missing"]
+    with pytest.raises(OlafError, match="is a pooled report"):
+        archive(tmp_path / "pooled", tmp_path / "a3")

@@ -326,6 +326,13 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_archive(args: argparse.Namespace) -> int:
+    from olaf.experiments.archive import archive
+
+    print(archive(args.results, args.out).text())
+    return 0
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
     from olaf.experiments.report import compare
     from olaf.files import atomic_write
@@ -540,6 +547,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("results", nargs="+", help="experiment results folder(s); several are pooled into --out")
     p.add_argument("--out", help="folder of a pooled report (config.json, sources.json, tables, plots)")
     p.set_defaults(func=_cmd_report)
+
+    p = sub.add_parser("archive", help="copy an experiment folder's results without its data (config, run log, "
+                                       "finished stages): olaf report and compare read it")
+    p.add_argument("results", help="experiment results folder")
+    p.add_argument("out", help="the archive's folder (new; written beside, then renamed)")
+    p.set_defaults(func=_cmd_archive)
 
     p = sub.add_parser("compare", help="two experiment folders on the same seeds, method by method: "
                                        "A - B paired by seed and test rollout, with 95%% intervals")
