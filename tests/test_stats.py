@@ -71,7 +71,7 @@ def test_runs_of_a_cell_are_averaged_for_the_interval_and_paired_run_by_run_for_
     mean = paired_bootstrap(a.mean(axis=1), b.mean(axis=1))
     assert (runs.mean, runs.low, runs.high) == pytest.approx((mean.mean, mean.low, mean.high))
     assert runs.p_value == pytest.approx(mcnemar_exact(a.ravel() > 0, b.ravel() > 0))
-    assert np.isnan(mean.p_value) and "p =" not in mean.text()  # averaged outcomes are no McNemar pairs
+    assert np.isnan(mean.p_value) and "McNemar" not in mean.text()  # averaged outcomes are no McNemar pairs
     with pytest.raises(ValueError, match="seeds, runs, rollouts"):
         paired_bootstrap(a, b[:, :1])
 
@@ -121,3 +121,32 @@ def test_a_paired_difference_round_trips_through_strict_json_without_nan() -> No
     assert PairedDifference.from_json(old).text() == one_seed.text()
     three = paired_bootstrap(rng.random((3, 20)) < 0.5, rng.random((3, 20)) < 0.4, n_boot=200)
     assert "t over seeds [" in PairedDifference.from_json(json.loads(json.dumps(three.to_json()))).text()
+
+
+def test_the_t_test_over_seeds_matches_students_and_says_what_mcnemar_does_not() -> None:
+    import math
+
+    from olaf.stats import t_interval, t_test_p
+
+    # reference values from scipy.stats.ttest_1samp (two-sided)
+    assert t_test_p(np.array([1.0, 2.0, 3.0])) == pytest.approx(0.0741799, abs=1e-5)
+    assert t_test_p(np.array([24, -11, 8, 6, -2, 35])) == pytest.approx(0.2066307, abs=1e-5)
+    assert t_test_p(np.array([-1.0, -2.0, -3.0])) == t_test_p(np.array([1.0, 2.0, 3.0]))  # two-sided
+    assert math.isnan(t_test_p(np.array([5.0])))
+    assert t_test_p(np.zeros(3)) == 1.0 and t_test_p(np.full(3, 0.1)) == 0.0
+    # p < 0.05 exactly where the 95% t interval leaves out 0
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        values = rng.normal(0.5, 1.0, size=int(rng.integers(2, 8)))
+        low, high = t_interval(values)
+        assert (t_test_p(values) < 0.05) == (low > 0 or high < 0)
+    # seeds that disagree (+40, +35, -5 points): McNemar's p counts the 300 episodes as independent
+    # and is tiny; over three seeds the gap is not established, and the t test says so
+    a = np.zeros((3, 100))
+    b = np.zeros((3, 100))
+    a[0, :60], b[0, :20] = 1, 1
+    a[1, :55], b[1, :20] = 1, 1
+    a[2, :10], b[2, :15] = 1, 1
+    d = paired_bootstrap(a, b, n_boot=500)
+    assert d.p_value < 1e-6 and d.t_p > 0.1 and d.t_low < 0
+    assert f"McNemar p = {d.p_value:.3f}" in d.text() and f", p = {d.t_p:.3f}" in d.text()

@@ -4,7 +4,9 @@ Methods compared on the same pipeline seeds (same pretrained policy and interact
 same evaluation rollout seeds give paired 0/1 outcomes ``(seeds, rollouts)``. The difference is
 only a result with its uncertainty: :func:`paired_bootstrap` resamples seeds, then rollouts
 within each seed (both sources of noise), and :func:`mcnemar_exact` tests the per-episode
-pairs (how often one method succeeds where the other fails). With few seeds the bootstrap's
+pairs (how often one method succeeds where the other fails; it counts a seed's episodes as
+independent though they share one trained policy, so its p is too small wherever seeds differ,
+and :func:`t_test_p` is the test over seeds). With few seeds the bootstrap's
 interval is too narrow (three seeds have only 10 distinct resamples, and it never reaches past the
 most extreme seed), so :func:`paired_bootstrap` also gives Student's t interval over the seeds'
 mean differences (each seed one observation, ``seeds - 1`` degrees of freedom), which widens as it
@@ -28,11 +30,14 @@ class PairedDifference:
     level: float
     seeds: int
     rollouts: int
-    p_value: float  # McNemar's exact test over all paired episodes
-    # Student's t interval over the seeds' mean differences (NaN with one seed, and in results
-    # written before it existed)
+    # McNemar's exact test over all paired episodes: it counts a seed's episodes as independent,
+    # though they share one trained policy, so it is too small wherever seeds differ
+    p_value: float
+    # Student's t interval over the seeds' mean differences and its two-sided p (each seed one
+    # observation; NaN with one seed, and in results written before they existed)
     t_low: float = math.nan
     t_high: float = math.nan
+    t_p: float = math.nan
 
     def to_json(self) -> dict[str, float | int | None]:
         """Its fields for strict JSON: a NaN (no p, no t interval) as null."""
@@ -45,8 +50,9 @@ class PairedDifference:
 
     def text(self) -> str:
         # no p where the outcomes were averaged over training runs without the runs themselves
-        p = "" if math.isnan(self.p_value) else f"p = {self.p_value:.3f}; "
+        p = "" if math.isnan(self.p_value) else f"McNemar p = {self.p_value:.3f}; "
         t = "" if math.isnan(self.t_low) else f"; t over seeds [{self.t_low:+.1f}, {self.t_high:+.1f}]"
+        t += "" if math.isnan(self.t_p) else f", p = {self.t_p:.3f}"
         return (f"{self.mean:+.1f} [{self.low:+.1f}, {self.high:+.1f}]{t} ({p}"
                 f"{self.seeds} seeds x {self.rollouts} rollouts)")
 
@@ -80,7 +86,7 @@ def paired_bootstrap(a: np.ndarray, b: np.ndarray, n_boot: int = 10_000, level: 
     p_value = mcnemar_exact(episodes_a > 0.5, episodes_b > 0.5) if binary else float("nan")
     t_low, t_high = t_interval(d.mean(axis=1), level)
     return PairedDifference(100 * float(d.mean()), 100 * float(low), 100 * float(high), level, seeds, rollouts,
-                            p_value, 100 * t_low, 100 * t_high)
+                            p_value, 100 * t_low, 100 * t_high, t_test_p(d.mean(axis=1)))
 
 
 def t_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
@@ -96,25 +102,45 @@ def t_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
     return float(values.mean()) - half, float(values.mean()) + half
 
 
+def t_test_p(values: np.ndarray) -> float:
+    """Two-sided p of Student's one-sample t test that the mean of ``values`` (one per seed) is 0;
+    NaN for fewer than two values, 1 or 0 where they do not vary (all zero, or not)."""
+    values = np.asarray(values, dtype=np.float64).ravel()
+    n = len(values)
+    if n < 2:
+        return math.nan
+    sd = float(values.std(ddof=1))
+    if sd == 0.0:
+        return 1.0 if float(values.mean()) == 0.0 else 0.0
+    t = abs(float(values.mean())) / (sd / math.sqrt(n))
+    return min(1.0, max(0.0, 2.0 * (1.0 - t_cdf(t, n - 1))))
+
+
+def t_cdf(t: float, df: int) -> float:
+    """P(T <= t) for Student's t with ``df`` degrees of freedom and ``t >= 0`` (Simpson's rule on
+    the density; to ~1e-6, no SciPy needed)."""
+    if t < 0 or df < 1:
+        raise ValueError(f"need t >= 0 and df >= 1, got t={t}, df={df}")
+    if t == 0:
+        return 0.5
+    log_c = math.lgamma((df + 1) / 2) - math.lgamma(df / 2) - 0.5 * math.log(df * math.pi)
+    x = np.linspace(0.0, t, 4001)
+    f = np.exp(log_c - (df + 1) / 2 * np.log1p(x * x / df))
+    h = t / 4000
+    return min(1.0, 0.5 + h / 3 * float(f[0] + f[-1] + 4 * f[1:-1:2].sum() + 2 * f[2:-1:2].sum()))
+
+
 def t_quantile(q: float, df: int) -> float:
     """Student's t quantile for ``0.5 <= q < 1`` and ``df`` degrees of freedom, by bisection on its
     CDF (Simpson's rule on the density; to ~1e-6, no SciPy needed)."""
     if not 0.5 <= q < 1 or df < 1:
         raise ValueError(f"need 0.5 <= q < 1 and df >= 1, got q={q}, df={df}")
-    log_c = math.lgamma((df + 1) / 2) - math.lgamma(df / 2) - 0.5 * math.log(df * math.pi)
-
-    def cdf(t: float) -> float:  # P(T <= t) for t >= 0
-        x = np.linspace(0.0, t, 4001)
-        f = np.exp(log_c - (df + 1) / 2 * np.log1p(x * x / df))
-        h = t / 4000
-        return 0.5 + h / 3 * float(f[0] + f[-1] + 4 * f[1:-1:2].sum() + 2 * f[2:-1:2].sum())
-
     low, high = 0.0, 1.0
-    while cdf(high) < q:
+    while t_cdf(high, df) < q:
         high *= 2
     for _ in range(60):
         mid = (low + high) / 2
-        low, high = (mid, high) if cdf(mid) < q else (low, mid)
+        low, high = (mid, high) if t_cdf(mid, df) < q else (low, mid)
     return (low + high) / 2
 
 

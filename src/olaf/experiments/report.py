@@ -240,8 +240,9 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
     if any(results.get("paired", {}).get(task) for task in tasks):
         lines += ["", f"Difference from {base} on the shared test rollouts, in points: mean [95% bootstrap interval, "
                   "seeds and rollouts resampled]; Student's t 95% interval over the seeds' differences (each seed one "
-                  "observation; with few seeds the bootstrap is too narrow) (McNemar's exact p over the paired "
-                  "episodes).", "",
+                  "observation; with few seeds the bootstrap is too narrow) and its t test's p; McNemar's exact p "
+                  "over the paired episodes, which counts a seed's episodes as independent (they share one "
+                  "trained policy), so it is too small wherever seeds differ: the t interval is the result.", "",
                   "| Method | " + " | ".join(t.capitalize() for t in tasks) + " |", "|---|" + "---|" * len(tasks)]
         for method in config.methods[1:]:
             cells = [results["paired"].get(task, {}).get(method.name) for task in tasks]
