@@ -27,8 +27,6 @@ from olaf.experiments.layout import Layout
 from olaf.experiments.plan import plan
 from olaf.experiments.report import load_saved_config
 
-ARCHIVE_MARKER = "archive.json"
-
 
 @dataclass(frozen=True)
 class ArchiveSummary:
@@ -43,7 +41,7 @@ class ArchiveSummary:
 
 
 def is_archive(folder: str | Path) -> bool:
-    return (Path(folder) / ARCHIVE_MARKER).exists()
+    return Layout(Path(folder)).archive_marker.exists()
 
 
 def archive(folder: str | Path, out: str | Path) -> ArchiveSummary:
@@ -81,7 +79,7 @@ def archive(folder: str | Path, out: str | Path) -> ArchiveSummary:
             raise OlafError(f"{source.root} has no finished stage to archive")
         marker = {"source": str(source.root.resolve()), "archived": time.strftime("%Y-%m-%dT%H:%M:%S"),
                   "stages": finished, "of": len(stages)}
-        (tmp / ARCHIVE_MARKER).write_text(json.dumps(marker, indent=2) + "\n")
+        target.archive_marker.write_text(json.dumps(marker, indent=2) + "\n")
         size = sum(p.stat().st_size for p in tmp.rglob("*") if p.is_file())
         out.parent.mkdir(parents=True, exist_ok=True)
         tmp.rename(out)

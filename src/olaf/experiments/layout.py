@@ -3,6 +3,7 @@ demo ask it; none builds a path by hand)::
 
     <root>/config.json, runs.json, results.json, results.md, curves_<task>.png, critic_cache/
     <root>/sources.json                                   a pooled report: the folders it reads
+    <root>/archive.json                                   an archive (olaf archive): results, no data
     <root>/<task>/seed<s>/<key>.done.json                 one marker per finished stage
     <root>/<task>/seed<s>/pretrain/demos.hdf5, policy/    the pretrain stage
     <root>/<task>/seed<s>/<key>.hdf5                      interaction sets and relabelings
@@ -55,6 +56,11 @@ class Layout:
     def sources(self) -> Path:
         """A pooled report's folder: the experiment folders whose seeds it puts together."""
         return self.root / "sources.json"
+
+    @property
+    def archive_marker(self) -> Path:
+        """An archive's mark (``olaf archive``): where it came from; its stages' files are not there."""
+        return self.root / "archive.json"
 
     @property
     def critic_cache(self) -> Path:

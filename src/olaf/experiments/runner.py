@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from olaf.errors import OlafError
-from olaf.experiments.archive import ARCHIVE_MARKER, is_archive
+from olaf.experiments.archive import is_archive
 from olaf.experiments.config import ExperimentConfig, MethodSpec
 from olaf.experiments.executors import make_executor
 from olaf.experiments.layout import Layout
@@ -61,8 +61,8 @@ def run_experiment(config: ExperimentConfig, out: str | Path, executor: str = "l
     """Run (or resume) the whole grid in ``out``; returns the aggregated results."""
     layout = Layout(Path(out))
     if is_archive(layout.root):  # its stages are marked finished but their data is not there
-        raise OlafError(f"{layout.root} is an archive of results ({ARCHIVE_MARKER}): it holds no data or policies to "
-                        "resume from; run into the original folder or a new --out")
+        raise OlafError(f"{layout.root} is an archive of results ({layout.archive_marker.name}): it holds no data "
+                        "or policies to resume from; run into the original folder or a new --out")
     if overwrite and layout.root.exists():
         shutil.rmtree(layout.root)
     layout.root.mkdir(parents=True, exist_ok=True)
