@@ -7,7 +7,8 @@ expert at that quality, pretrain exactly as `olaf experiment` does for that seed
 success and where the failed rollouts ended (their final task stage), which is what a user would
 correct. With several seeds each point also gets a line of its mean and spread over seeds: the
 pipeline's pretrained policy differs by seed, so a point chosen on one seed may fail far more or
-less often on another.
+less often on another. A finished point (its `calibration.json`, written last) is reused when
+run again with the same settings, so an interrupted grid resumes; `--fresh` redoes it.
 """
 
 from __future__ import annotations
@@ -28,6 +29,13 @@ def run_point(task: str, n: int, noise: float, jitter: float, seed: int, args: a
               root: Path) -> dict:
     name = f"{task}_n{n}_noise{noise}_jitter{jitter}_seed{seed}"
     folder = root / name
+    done = folder / "calibration.json"
+    key = {"policy": args.policy, "epochs": args.epochs, "steps_per_epoch": args.steps_per_epoch, "eval_n": args.eval_n}
+    if done.exists() and not args.fresh:
+        # written only after the point's pretrain and evaluation finished, with the settings it ran under
+        row = json.loads(done.read_text())
+        if row.get("settings") == key:
+            return row
     t0 = time.time()
     # olaf.pretrain.pretrain is what an experiment's pretrain stage runs, so a point on seed s
     # gives the very policy an experiment with that `pretrain` setting trains for seed s.
@@ -39,8 +47,10 @@ def run_point(task: str, n: int, noise: float, jitter: float, seed: int, args: a
     failures = collections.Counter(e["final_stage"] for e in result.episodes if not e["success"])
     row = {"task": task, "demos": n, "noise": noise, "jitter": jitter, "seed": seed,
            "success_rate": result.success_rate, "successes": result.successes, "n": result.n,
-           "failed_in_stage": dict(failures), "seconds": time.time() - t0}
-    (folder / "calibration.json").write_text(json.dumps(row, indent=2))
+           "failed_in_stage": dict(failures), "seconds": time.time() - t0, "settings": key}
+    partial = done.with_suffix(".json.partial")
+    partial.write_text(json.dumps(row, indent=2))
+    partial.replace(done)
     return row
 
 
@@ -56,6 +66,9 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0],
                         help="pipeline seeds to calibrate on (demos use seed x 1000, as olaf experiment)")
     parser.add_argument("--root", default="runs/calibration")
+    parser.add_argument("--fresh", action="store_true",
+                        help="redo points whose calibration.json exists (default: reuse a finished point run with "
+                             "the same settings)")
     args = parser.parse_args()
     points = [parse_point(point, parser) for point in args.grid]
     print("| task | demos | noise | jitter | seed | success | failed rollouts ended in stage | seconds |")
