@@ -22,6 +22,7 @@ from pathlib import Path
 
 from olaf.envs import TASKS
 from olaf.evaluate import evaluate
+from olaf.files import write_json
 from olaf.pretrain import pretrain
 
 
@@ -48,9 +49,7 @@ def run_point(task: str, n: int, noise: float, jitter: float, seed: int, args: a
     row = {"task": task, "demos": n, "noise": noise, "jitter": jitter, "seed": seed,
            "success_rate": result.success_rate, "successes": result.successes, "n": result.n,
            "failed_in_stage": dict(failures), "seconds": time.time() - t0, "settings": key}
-    partial = done.with_suffix(".json.partial")
-    partial.write_text(json.dumps(row, indent=2))
-    partial.replace(done)
+    write_json(done, row)
     return row
 
 
