@@ -41,8 +41,7 @@ def run_point(task: str, n: int, noise: float, jitter: float, seed: int, args: a
     # olaf.pretrain.pretrain is what an experiment's pretrain stage runs, so a point on seed s
     # gives the very policy an experiment with that `pretrain` setting trains for seed s.
     settings = {"demos": n, "noise": noise, "jitter": jitter}
-    settings.update({key: value for key, value in (("policy", args.policy), ("epochs", args.epochs),
-                                                   ("steps_per_epoch", args.steps_per_epoch)) if value is not None})
+    settings.update({name: value for name, value in key.items() if name != "eval_n" and value is not None})
     pretrain(task, folder, seed=seed, eval_n=0, overwrite=True, progress=False, **settings)
     result = evaluate(folder / "policy", task, n=args.eval_n, workers=args.workers, progress=False)
     failures = collections.Counter(e["final_stage"] for e in result.episodes if not e["success"])
