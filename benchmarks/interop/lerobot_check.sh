@@ -2,7 +2,7 @@
 # Checks olaf's LeRobotDataset v3.0 export against the real lerobot (0.4.4), in its own venv
 # (lerobot pins torch < 2.11; olaf pins torch 2.13.0, so they cannot share one).
 #
-#     bash benchmarks/lerobot_check.sh [INTERACTIONS.hdf5]
+#     bash benchmarks/interop/lerobot_check.sh [INTERACTIONS.hdf5]
 #
 # Makes (or reuses) $LEROBOT_VENV (default .lerobot-venv: lerobot 0.4.4 with torch 2.9.1, ~8 GB,
 # ~10 minutes to install here), exports two olaf datasets -- an interaction dataset with its labels
@@ -11,7 +11,7 @@
 # iterates every frame, checks the labels and indices, decodes camera frames and compares them with
 # the olaf dataset's images.
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 OLAF=.venv/bin
 VENV=${LEROBOT_VENV:-.lerobot-venv}
 WORK=${LEROBOT_CHECK_DIR:-runs/lerobot_check}

@@ -1,6 +1,6 @@
 """Memory and time of `olaf export --format lerobot` as the dataset grows.
 
-    .venv/bin/python benchmarks/lerobot_export.py [--lowdim 100 1000] [--images 10 100] [--steps 150]
+    .venv/bin/python benchmarks/interop/lerobot_export.py [--lowdim 100 1000] [--images 10 100] [--steps 150]
 
 Writes synthetic olaf datasets shaped like Can's (low-dim obs 23 values, 71-value simulator states,
 a correction per episode; with --images two 84x84 cameras whose frames are smooth moving gradients,
