@@ -28,7 +28,9 @@ def test_every_preset_loads() -> None:
 
 @pytest.fixture(scope="module")
 def benchmark_configs() -> list[tuple[Path, ExperimentConfig]]:
-    paths = sorted((Path(__file__).parents[1] / "benchmarks").glob("*.json"))
+    root = Path(__file__).parents[1] / "benchmarks"
+    # a config is a JSON file in a question's folder; results/ holds archives, "_" files are bases
+    paths = sorted(p for p in root.glob("*/*.json") if p.parent.name != "results" and not p.name.startswith("_"))
     assert paths, "no configs under benchmarks/"
     return [(path, load_config(str(path))) for path in paths]
 
@@ -41,15 +43,15 @@ def test_every_benchmark_config_loads_and_plans(benchmark_configs: list[tuple[Pa
 
 def test_no_test_config_runs_a_development_seed(benchmark_configs: list[tuple[Path, ExperimentConfig]]) -> None:
     """RESULTS calls seeds 'test seeds that no choice looked at': a config that is not a development
-    one (effect_dev_*) must not run a pipeline seed any development config of the same task ran."""
+    one (benchmarks/development/) must not run a pipeline seed any development config of the same task ran."""
     dev: dict[str, set[int]] = {}
     for path, config in benchmark_configs:
-        if "_dev_" in path.name:
+        if path.parent.name == "development":
             for task in config.tasks:
                 dev.setdefault(task, set()).update(config.seeds)
     assert dev, "no development configs found"
     for path, config in benchmark_configs:
-        if "_dev_" not in path.name:
+        if path.parent.name != "development":
             for task in config.tasks:
                 shared = dev.get(task, set()) & set(config.seeds)
                 assert not shared, f"{path.name} runs development seeds {sorted(shared)} on {task}"

@@ -10,7 +10,7 @@ Three overlaps, each counted over corpus sentences (``olaf.critic.corpus``) agai
 - *openers*: a corpus clause that begins with a phrase-book template's opening words (two or more
   words before its first field or punctuation: "keep going", "you're stuck", "don't grab yet").
 
-``tests/critic/test_corpus.py`` requires all three to be zero; ``benchmarks/corpus_overlap.py``
+``tests/critic/test_corpus.py`` requires all three to be zero; ``benchmarks/reader/corpus_overlap.py``
 prints them with a looser measure beside them (shared word 4-grams), which is not zero.
 """
 

@@ -39,7 +39,7 @@ TEACHERS = Registry(
         "square": "olaf.envs.square:SquareTeacher",
     },
 )
-# Teachers that passed the soundness check (benchmarks/teacher_check.py: their labels on every
+# Teachers that passed the soundness check (benchmarks/development/teacher_check.py: their labels on every
 # robot step of the development seeds' interactions, retrained, must beat BC): ``auto`` uses only
 # these. Square's fails it (benchmarks/RESULTS.md), so ``auto`` keeps Square's plan expert.
 CHECKED_TEACHERS = ("can",)

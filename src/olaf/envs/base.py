@@ -56,7 +56,7 @@ class EnvConfig:
 class PretrainDefaults:
     """How a task's pretrained policy is made: demo count and quality, policy and schedule.
 
-    Chosen (benchmarks/calibrate.py) so that the policy succeeds 30-75% of the time and fails in
+    Chosen (benchmarks/pretrain/calibrate.py) so that the policy succeeds 30-75% of the time and fails in
     ways a person would correct; ``failures`` says what those failures look like.
     """
 

@@ -234,7 +234,7 @@ class SquareTeacher(MarkovTeacher, SquareExpert):
     low = 0.015  # height above the handle (m) within which the gripper may close
     closed_empty = 0.01  # finger gap (m) below which a closed gripper holds nothing
     turn_ok = 0.3  # gripper yaw error (rad) within which it may go down onto the handle and close
-    # (benchmarks/square_grasp_yaw.py: the teacher grasps and places 8/8 with its yaw target off by
+    # (benchmarks/pretrain/square_grasp_yaw.py: the teacher grasps and places 8/8 with its yaw target off by
     # up to 0.35 rad, 3/8 at 0.5)
     far_from_peg = 0.05  # nut-peg horizontal distance (m) beyond which a low nut is lifted straight up
     hold_height = 0.04  # height above the handle (m) a wrongly turned gripper stays at while it turns

@@ -225,21 +225,63 @@ def check_pretrain(settings: dict[str, Any]) -> None:
 
 
 def load_config(source: str, overrides: dict[str, Any] | None = None) -> ExperimentConfig:
-    """A preset by name (``table1``...) or a JSON file; ``overrides`` replace top-level keys."""
+    """A preset by name (``table1``...) or a JSON file; ``overrides`` replace top-level keys.
+
+    A file may name others in ``"extends"`` (a path relative to itself, or a list of them, laid in
+    order): the file's keys are laid over its bases', dicts key by key (so a base's ``reasons`` are
+    written once), everything else replaced.
+    """
     if source in PRESETS:
         text = resources.files("olaf").joinpath("presets", f"{source}.json").read_text()
+        data = _parse(text, f"preset {source}")
         where = f"preset {source}"
     else:
         path = Path(source)
         if not path.is_file():
             raise OlafError(f"{source}: no such config file, and not a preset (presets: {', '.join(PRESETS)})")
-        text, where = path.read_text(), str(path)
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise OlafError(f"{where}: not valid JSON ({exc})") from None
+        data, where = read_config_file(path), str(path)
     data.update(overrides or {})
     try:
         return ExperimentConfig.from_dict(data)
     except (ValueError, TypeError, OlafError) as exc:
         raise OlafError(f"{where}: {exc}") from None
+
+
+def read_config_file(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """A config file's keys with its ``extends`` chain resolved (not yet checked as a config)."""
+    resolved = path.resolve()
+    if resolved in seen:
+        raise OlafError(f"{path}: 'extends' loops back to itself ({' -> '.join(str(p) for p in (*seen, resolved))})")
+    data = _parse(path.read_text(), str(path))
+    bases = data.pop("extends", [])
+    names = [bases] if isinstance(bases, str) else bases
+    if not isinstance(names, list) or not all(isinstance(n, str) and n for n in names):
+        raise OlafError(f"{path}: 'extends' must name a config file or a list of them, got {bases!r}")
+    merged: dict[str, Any] = {}
+    for name in names:
+        base_path = path.parent / name
+        if not base_path.is_file():
+            raise OlafError(f"{path}: extends {name!r}, which is not a file ({base_path})")
+        merged = merge_config(merged, read_config_file(base_path, (*seen, resolved)))
+    return merge_config(merged, data)
+
+
+def merge_config(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """``over`` laid over ``base``: dicts merged key by key, any other value replaced."""
+    merged = dict(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = merge_config(merged[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def _parse(text: str, where: str) -> dict[str, Any]:
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise OlafError(f"{where}: not valid JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise OlafError(f"{where}: a config is a JSON object of settings, got a JSON {type(data).__name__}")
+    return data

@@ -2,7 +2,7 @@
 
 :class:`PolicyRunner` runs one rollout; :class:`BatchedRunner` runs several in one forward pass
 per step. Float32 inference on CPU is not batch-invariant (a row computed alone, as a GEMV, and
-the same row inside a batch differ at round-off: ``benchmarks/batch_invariance.py``), so the
+the same row inside a batch differ at round-off: ``benchmarks/speed/batch_invariance.py``), so the
 batched runner runs every forward pass at one fixed width (``WIDTH`` rows, padded with copies of a
 live row): at a fixed width of 4, a row's result does not depend on its place or on the other
 rows (``tests/policies/test_runner.py`` checks it), so a rollout's actions do not depend on the
