@@ -119,3 +119,26 @@ def test_no_module_imports_a_layer_above_its_own() -> None:
     upward = [f"{module} -> {dep}" for module, deps in _graph().items() for dep in deps
               if _layer(dep) > _layer(module)]
     assert upward == []
+
+
+def _package_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    """Subpackage -> the other subpackages its modules import (olaf.users.keyboard -> olaf.critic counts
+    as olaf.users -> olaf.critic); a top-level module stands for itself."""
+    def package(module: str) -> str:
+        return ".".join(module.split(".")[:2])
+
+    out: dict[str, set[str]] = {}
+    for module, deps in graph.items():
+        out.setdefault(package(module), set()).update(package(d) for d in deps if package(d) != package(module))
+    return out
+
+
+def test_the_package_checker_sees_a_loop_between_subpackages() -> None:
+    graph = {"olaf.users.keyboard": {"olaf.critic.readback"}, "olaf.critic.separation": {"olaf.users.phrases"},
+             "olaf.users.phrases": set(), "olaf.critic.readback": set()}
+    assert _cycles(graph) == []  # no loop between files ...
+    assert _cycles(_package_graph(graph)) == [["olaf.critic", "olaf.users"]]  # ... but one between packages
+
+
+def test_no_import_loop_between_subpackages() -> None:
+    assert _cycles(_package_graph(_graph())) == []

@@ -667,3 +667,14 @@ def test_an_archive_keeps_the_results_without_the_data(tiny_run: tuple[Path, dic
     assert sorted({c["seed"] for c in pooled["cells"]}) == [1, 2] and not pooled["missing"]
     with pytest.raises(OlafError, match="is a pooled report"):
         archive(tmp_path / "pooled", tmp_path / "a3")
+
+
+def test_a_key_in_the_critic_options_never_reaches_the_results_folder(tmp_path: Path,
+                                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("OLAF_TEST_KEY", "sk-live-0123456789abcdef")
+    for options in ({"api_key": "sk-live-0123456789abcdef"},
+                    {"api_key_env": "OLAF_TEST_KEY", "extra_body": {"note": "sk-live-0123456789abcdef"}}):
+        config = load_config("tiny", {"critic_options": options})
+        with pytest.raises(OlafError, match="environment variable"):
+            run_experiment(config, tmp_path / "run", progress=False)
+        assert not (tmp_path / "run" / "config.json").exists()

@@ -23,7 +23,7 @@ def test_the_calibrated_pretrained_policy_succeeds_30_to_75_percent(task: str, t
     """The README's calibration claim, as it was measured: seed 0, the task's defaults, 30 rollouts.
 
     Thirty rollouts resolve a rate to about +/-17 points, and the trained weights (so the rate)
-    differ between CPUs (on session 10's CPU: can 7/30, coffee 23/30, where session 4's gave
+    differ between CPUs (on the 2026-12-17 CPU: can 7/30, coffee 23/30, where the 2026-12-14 one gave
     11/30 and 18/30). The claim tested is what the measurement can carry: the rate's 95% interval
     overlaps 30-75%. It fails for a policy that fails or succeeds nearly always (<= 3 or >= 28 of 30).
     """

@@ -1,4 +1,4 @@
-"""Why OLAF's gain was small (issue 12): what the relabeled data looks like, from an experiment's folders.
+"""Why OLAF's gain was small: what the relabeled data looks like, from an experiment's folders.
 
 For each task and seed of one or more experiment folders (``olaf experiment ... --out DIR``) it reads
 the demos, the interaction datasets and every relabeled dataset beside them, and prints:

@@ -1,6 +1,7 @@
 """Find the demo count and quality that give a pretrained policy with 30-75% success.
 
-    .venv/bin/python benchmarks/pretrain/calibrate.py --task can --grid 10:0.0:0.0 20:0.3:0.01 [--eval-n 50] [--seeds 0 1 2]
+    .venv/bin/python benchmarks/pretrain/calibrate.py --task can --grid 10:0.0:0.0 20:0.3:0.01 \
+        [--eval-n 50] [--seeds 0 1 2]
 
 Each grid point is DEMOS:NOISE:JITTER. For each point and seed: collect demos with the scripted
 expert at that quality, pretrain exactly as `olaf experiment` does for that seed, evaluate it, and report

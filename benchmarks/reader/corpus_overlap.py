@@ -16,7 +16,8 @@ import argparse
 import json
 from pathlib import Path
 
-from olaf.critic import corpus, separation
+from olaf.critic import corpus
+from olaf.users import separation
 
 TESTS = Path(__file__).resolve().parents[2] / "tests" / "critic"
 

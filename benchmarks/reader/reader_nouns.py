@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/reader/reader_nouns.py
 
 Reads the hand-written held-out corrections (tests/critic/heldout_v2.json, heldout_v1.json) as they
-are, and with every noun our tasks use for their objects (``olaf.critic.separation.task_vocabulary``)
+are, and with every noun our tasks use for their objects (``olaf.users.separation.task_vocabulary``)
 replaced by a corpus noun ("box") or a neutral one ("thing"); prints gripper / motion / both
 accuracy per set and variant.
 """
@@ -18,7 +18,7 @@ import numpy as np
 
 from olaf.critic.embedded import EmbeddedReader
 from olaf.critic.scene import Scene
-from olaf.critic.separation import task_vocabulary
+from olaf.users.separation import task_vocabulary
 
 HELDOUT = Path(__file__).resolve().parents[2] / "tests" / "critic"
 

@@ -1,6 +1,7 @@
 """Step time: stock robosuite, olaf's fast path and the physics floor, side by side in one run.
 
-    .venv/bin/python benchmarks/speed/env_step.py [--steps 300] [--tasks can square] [--eval-n 20] [--no-experts] [--rounds 3]
+    .venv/bin/python benchmarks/speed/env_step.py [--steps 300] [--tasks can square] [--eval-n 20] \
+        [--no-experts] [--rounds 3]
     .venv/bin/python benchmarks/speed/env_step.py --no-steps --no-experts --eval-n 24 --batch 8     # evaluation only
 
 Per task, low-dim and with the two 84x84 cameras, the same random actions from the same seed:

@@ -4,7 +4,8 @@ action) vs the keyboard operator (keys, a reaction time late, sometimes wrong).
 Both run the same interaction episodes (same policy, same seeds, the same user up to who drives),
 so the robot's first stop of each episode is the same; the success rates are paired by episode.
 
-    .venv/bin/python benchmarks/table2/intervener.py --policy runs/exp/test3_teacher_can/can/seed19/pretrain/policy --n 40
+    .venv/bin/python benchmarks/table2/intervener.py --policy runs/exp/test3_teacher_can/can/seed19/pretrain/policy \
+        --n 40
 """
 
 from __future__ import annotations

@@ -13,6 +13,7 @@ from olaf.data.schema import ActionMode
 from olaf.envs import TASKS, make_env, make_expert
 from olaf.envs.base import EnvConfig, TaskEnv
 from olaf.envs.expert import ExpertConfig, ScriptedExpert
+from olaf.errors import ConfigError
 
 
 @dataclass
@@ -31,10 +32,10 @@ class CollectConfig:
     def __post_init__(self) -> None:
         TASKS.check(self.task)
         if self.n < 1:
-            raise ValueError(f"n must be >= 1, got {self.n}")
+            raise ConfigError(f"n must be >= 1, got {self.n}")
         ExpertConfig(noise=self.noise, jitter=self.jitter)
         if self.max_attempts is not None and self.max_attempts < self.n:
-            raise ValueError(f"max_attempts ({self.max_attempts}) must be >= n ({self.n})")
+            raise ConfigError(f"max_attempts ({self.max_attempts}) must be >= n ({self.n})")
 
     @property
     def attempts(self) -> int:

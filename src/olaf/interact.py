@@ -19,19 +19,21 @@ from typing import Any
 
 import numpy as np
 
+from olaf.critic import CRITICS, DEFAULT_CRITIC
 from olaf.data.episode import Episode, EpisodeRecorder
 from olaf.data.hdf5 import check_output_path
 from olaf.data.interactions import CORRECTIONS_KEY, DEFAULT_K, INTERACT_ATTR, INTV_LABELS_KEY, label_episode
 from olaf.data.recording import recording
 from olaf.data.schema import ActionMode
 from olaf.envs.base import TaskEnv
-from olaf.errors import OlafError
+from olaf.errors import ConfigError, OlafError
 from olaf.evaluate import check_task, make_eval_env
 from olaf.policies.checkpoint import load_policy
 from olaf.policies.runner import PolicyRunner
 from olaf.seeds import interaction_seed
 from olaf.users import USERS
 from olaf.users.base import FEEDBACK_KINDS, Correction, User
+from olaf.users.human import HumanUser
 
 
 @dataclass
@@ -48,14 +50,18 @@ class InteractConfig:
     vague_rate: float = 0.0
     wrong_rate: float = 0.0
     user_options: dict[str, Any] = field(default_factory=dict)
+    # the critic a person's corrections are read back with, at this config's K ("none": no read-back)
+    readback: str = DEFAULT_CRITIC
 
     def __post_init__(self) -> None:
         USERS.check(self.user)
+        if self.readback != "none":
+            CRITICS.check(self.readback)
         if self.feedback not in FEEDBACK_KINDS:
             raise OlafError(f"unknown feedback kind {self.feedback!r}; known: {', '.join(FEEDBACK_KINDS)}")
         for name in ("n", "k", "max_stops"):
             if getattr(self, name) < 1:
-                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+                raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
 
 
 def _corrections_table(stops: list[tuple[int, Correction, np.ndarray, str]], state_dim: int) -> dict[str, np.ndarray]:
@@ -158,7 +164,18 @@ def make_user(config: InteractConfig) -> User:
                                       wrong_rate=config.wrong_rate, intervene=config.intervene,
                                       **config.user_options)
         return cls(options, seed=config.seed)
+    if issubclass(cls, HumanUser):
+        return cls(reader=make_reader(config.readback, config.k), **config.user_options)
     return cls(**config.user_options)
+
+
+def make_reader(critic: str, k: int):
+    """The read-back a person gets (None for "none"), at the K their episodes' labels use."""
+    if critic == "none":
+        return None
+    from olaf.critic.readback import Reader
+
+    return Reader(CRITICS.check(critic), k=k)
 
 
 def interact(config: InteractConfig, out: str | Path, overwrite: bool = False, progress: bool = True,

@@ -10,6 +10,8 @@ random numbers (weights, batches), not episodes: run ``j`` trains with ``s + 100
 
 from __future__ import annotations
 
+from olaf.errors import ConfigError
+
 EVAL_SEED_BASE = 100_000  # evaluation (test) episodes never reuse the seeds demos are collected with
 VALIDATION_SEED_BASE = 150_000  # checkpoint selection's rollouts: apart from the test rollouts
 INTERACT_SEED_BASE = 200_000  # apart from demo (0..) and evaluation (100000..) seeds
@@ -26,7 +28,7 @@ MAX_PIPELINE_SEED = EVAL_SEED_BASE // DEMO_SEED_STRIDE - 1  # 99: demos of seed 
 def check_pipeline_seed(seed: int) -> int:
     """``seed`` if its demos stay below the evaluation seeds, else a clear error."""
     if not 0 <= seed <= MAX_PIPELINE_SEED:
-        raise ValueError(f"pipeline seeds must be 0-{MAX_PIPELINE_SEED} (seed {seed}'s demos would reuse "
+        raise ConfigError(f"pipeline seeds must be 0-{MAX_PIPELINE_SEED} (seed {seed}'s demos would reuse "
                          f"evaluation or interaction seeds), got {seed}")
     return seed
 
@@ -52,5 +54,5 @@ def train_seed(seed: int, run: int) -> int:
     on pipeline seed ``seed``. Run 0 trains with ``seed`` itself, as every cell did before a cell
     could have several runs, so a one-run cell is the first run of a several-run one."""
     if run < 0:
-        raise ValueError(f"training runs count from 0, got {run}")
+        raise ConfigError(f"training runs count from 0, got {run}")
     return check_pipeline_seed(seed) + TRAIN_SEED_STRIDE * run

@@ -1,5 +1,5 @@
 """The embedded critic's training corpus is apart from the simulated user's phrase book, and the
-held-out corrections are apart from both (issue 19): each claim is counted, and must be zero."""
+held-out corrections are apart from both: each claim is counted, and must be zero."""
 
 from __future__ import annotations
 
@@ -10,8 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from olaf.critic import corpus, separation
+from olaf.critic import corpus
 from olaf.critic.intent import GRIPPERS, MOTIONS
+from olaf.users import separation
 
 HERE = Path(__file__).parent
 HELDOUT = json.loads((HERE / "heldout_v2.json").read_text())
@@ -64,7 +65,7 @@ def test_overlap_counts_each_kind_it_claims_to() -> None:
 
 
 def test_the_first_corpus_was_not_apart() -> None:
-    """The measure on the corpus this one replaced (its words, kept here): it fails, as issue 19 said."""
+    """The measure on the corpus this one replaced (its words, kept here): it fails, as its review said."""
     old = ["Get closer to the bolt.", "Approach the cube.", "Retrieve the apple.", "Not quite.",
            "Keep going, move left to reach the can", "You're stuck, go up"]
     found = separation.overlap(old, corpus.OBJECTS)

@@ -9,6 +9,7 @@ options) -> Critic``, imported only when used.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,36 @@ CRITICS = Registry("critic", {
     "openai": "olaf.critic.llm:openai_critic",
 })
 DEFAULT_CRITIC = "embedded"  # offline, no key
+
+
+@dataclass(frozen=True)
+class CriticTraits:
+    """What a critic can do, so that callers ask it instead of comparing its name."""
+
+    takes_options: bool  # backend options (endpoint, model, key variable, ...): only an LLM behind HTTP
+    writes_actions: bool  # can answer proposals that ask for a written action, not only a choice
+    loads_model: bool  # a one-off model load (seconds) worth doing ahead of time and reporting apart
+
+
+TRAITS = {
+    "embedded": CriticTraits(takes_options=False, writes_actions=False, loads_model=True),
+    "keyword": CriticTraits(takes_options=False, writes_actions=False, loads_model=False),
+    "oracle": CriticTraits(takes_options=False, writes_actions=False, loads_model=False),
+    "openai": CriticTraits(takes_options=True, writes_actions=True, loads_model=False),
+}
+
+
+def critic_traits(name: str) -> CriticTraits:
+    """The traits of the critic ``name`` (an unknown name fails with the known ones)."""
+    return TRAITS[CRITICS.check(name)]
+
+
+def warm_critic(name: str) -> None:
+    """Load what the critic ``name`` needs ahead of its first answer (the embedded model: seconds)."""
+    if critic_traits(name).loads_model:
+        from olaf.critic.embedded import LanguageModel
+
+        LanguageModel.get()
 
 
 def make_critic(name: str, proposal: Proposal | None = None, protocol: str = DEFAULT_PROTOCOL,

@@ -16,7 +16,7 @@ from typing import Any
 
 from tqdm import tqdm
 
-from olaf.critic import make_critic
+from olaf.critic import critic_traits, make_critic, warm_critic
 from olaf.critic.base import DEFAULT_PROTOCOL, Query, stop_query
 from olaf.critic.grounded import NO_REFERENCE, oracle_decision
 from olaf.critic.proposals import Proposal
@@ -98,11 +98,9 @@ def evaluate_critic(name: str, queries: list[tuple[Query, str]], proposal: Propo
     proposal = proposal or Proposal()
     critic = make_critic(name, proposal, protocol=protocol, cache_dir=cache_dir, options=options)
     report = CriticReport(critic=name + (" (no feedback)" if no_feedback else ""))
-    if name == "embedded" and queries:  # the model's load is a one-off, reported apart
-        from olaf.critic.embedded import LanguageModel
-
+    if critic_traits(name).loads_model and queries:  # the model's load is a one-off, reported apart
         start = time.perf_counter()
-        LanguageModel.get()
+        warm_critic(name)
         report.load_seconds = time.perf_counter() - start
     start = time.perf_counter()
     for query, mistake in tqdm(queries, desc=f"critic-eval {name}", unit="stop", disable=not progress):

@@ -16,9 +16,11 @@ from typing import Any
 
 import numpy as np
 
+from olaf.critic import DEFAULT_CRITIC
 from olaf.critic.base import Decision, Query
 from olaf.critic.intent import ONEDIM_MOVES
 from olaf.critic.scene import scene_of
+from olaf.data.interactions import DEFAULT_K
 from olaf.envs.base import TaskEnv
 
 MOVE_WORDS = {("x", 1): "forward", ("x", -1): "backward", ("y", 1): "left", ("y", -1): "right",
@@ -79,7 +81,7 @@ class Reader:
     the environment). The critic is built on first use, or ahead of time by :meth:`warm` (the
     embedded model takes seconds to load)."""
 
-    def __init__(self, critic: str = "embedded", k: int = 15, scale: float | None = None) -> None:
+    def __init__(self, critic: str = DEFAULT_CRITIC, k: int = DEFAULT_K, scale: float | None = None) -> None:
         from olaf.critic.proposals import DEFAULT_SCALE
 
         self.name, self.k = critic, k
@@ -90,14 +92,11 @@ class Reader:
     def critic(self):
         with self._lock:
             if self._critic is None:
-                from olaf.critic import make_critic
+                from olaf.critic import make_critic, warm_critic
                 from olaf.critic.proposals import Proposal
 
                 self._critic = make_critic(self.name, Proposal(scale=self.scale), cache_dir=None)
-                if self.name == "embedded":
-                    from olaf.critic.embedded import LanguageModel
-
-                    LanguageModel.get()
+                warm_critic(self.name)
             return self._critic
 
     def warm(self) -> threading.Thread:

@@ -20,7 +20,7 @@ from olaf.config import strict_from_dict
 from olaf.data.schema import ACTION_DIM
 from olaf.envs import geometry
 from olaf.envs.robosuite_import import basic_panda_controller, robosuite
-from olaf.errors import OlafError
+from olaf.errors import ConfigError, OlafError
 
 LOW_DIM_KEYS = ("robot0_eef_pos", "robot0_eef_quat", "robot0_gripper_qpos", "object")
 CAMERAS = ("agentview", "robot0_eye_in_hand")
@@ -41,11 +41,11 @@ class EnvConfig:
 
     def __post_init__(self) -> None:
         if self.horizon is not None and self.horizon < 1:
-            raise ValueError(f"horizon must be >= 1, got {self.horizon}")
+            raise ConfigError(f"horizon must be >= 1, got {self.horizon}")
         if not 16 <= self.image_size <= 512:
-            raise ValueError(f"image_size must be in [16, 512], got {self.image_size}")
+            raise ConfigError(f"image_size must be in [16, 512], got {self.image_size}")
         if self.control_freq < 1:
-            raise ValueError(f"control_freq must be >= 1, got {self.control_freq}")
+            raise ConfigError(f"control_freq must be >= 1, got {self.control_freq}")
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> EnvConfig:

@@ -15,6 +15,7 @@ import numpy as np
 
 from olaf.envs import geometry
 from olaf.envs.base import TaskEnv
+from olaf.errors import ConfigError
 
 POS_SCALE = 0.05  # metres asked for by a unit translation action
 ROT_SCALE = 0.5  # radians asked for by a unit rotation action
@@ -32,11 +33,11 @@ class ExpertConfig:
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.noise <= 1.0:
-            raise ValueError(f"noise must be in [0, 1], got {self.noise}")
+            raise ConfigError(f"noise must be in [0, 1], got {self.noise}")
         if not 0.0 <= self.jitter <= 0.05:
-            raise ValueError(f"jitter must be in [0, 0.05] metres, got {self.jitter}")
+            raise ConfigError(f"jitter must be in [0, 0.05] metres, got {self.jitter}")
         if self.gain <= 0:
-            raise ValueError(f"gain must be > 0, got {self.gain}")
+            raise ConfigError(f"gain must be > 0, got {self.gain}")
 
 
 class ScriptedExpert(ABC):

@@ -16,12 +16,12 @@ from pathlib import Path
 from typing import Any
 
 from olaf.config import strict_from_dict
-from olaf.critic import CRITICS, DEFAULT_CRITIC
+from olaf.critic import CRITICS, DEFAULT_CRITIC, TRAITS, critic_traits
 from olaf.critic.proposals import Proposal
 from olaf.data.interactions import DEFAULT_K
 from olaf.envs import TASKS
 from olaf.envs.base import PretrainDefaults
-from olaf.errors import OlafError
+from olaf.errors import ConfigError, OlafError
 from olaf.experiments.paper import check_paper_row
 from olaf.policies.weighting import check_scheme
 from olaf.relabel import RelabelConfig
@@ -53,19 +53,19 @@ class MethodSpec:
 
     def __post_init__(self) -> None:
         if not self.name.strip():
-            raise ValueError("a method needs a name")
+            raise ConfigError("a method needs a name")
         try:
             check_paper_row(self.paper)
         except OlafError as exc:
-            raise ValueError(f"method {self.name!r}: {exc}") from None
+            raise ConfigError(f"method {self.name!r}: {exc}") from None
         check_scheme(self.scheme)
         if self.feedback not in FEEDBACK_KINDS:
-            raise ValueError(f"method {self.name!r}: feedback must be one of {FEEDBACK_KINDS}, got {self.feedback!r}")
+            raise ConfigError(f"method {self.name!r}: feedback must be one of {FEEDBACK_KINDS}, got {self.feedback!r}")
         if isinstance(self.relabel, dict):
             try:
                 self.relabel = strict_from_dict(RelabelConfig, self.relabel)
             except (ValueError, OlafError) as exc:
-                raise ValueError(f"method {self.name!r}: relabel: {exc}") from None
+                raise ConfigError(f"method {self.name!r}: relabel: {exc}") from None
 
     @property
     def slug(self) -> str:
@@ -91,18 +91,18 @@ class RetrainSpec:
 
     def __post_init__(self) -> None:
         if self.init not in INITS:
-            raise ValueError(f"retrain.init must be one of {INITS}, got {self.init!r}")
+            raise ConfigError(f"retrain.init must be one of {INITS}, got {self.init!r}")
         if self.select not in SELECTIONS:
-            raise ValueError(f"retrain.select must be one of {SELECTIONS}, got {self.select!r}")
+            raise ConfigError(f"retrain.select must be one of {SELECTIONS}, got {self.select!r}")
         if (self.select == "validation") != (self.test_n > 0):
-            raise ValueError("retrain.test_n (test rollouts) must be > 0 exactly when retrain.select is "
+            raise ConfigError("retrain.test_n (test rollouts) must be > 0 exactly when retrain.select is "
                              f"'validation', got select {self.select!r} and test_n {self.test_n}")
         if self.train_runs > 1 and self.select != "validation":
-            raise ValueError(f"retrain.train_runs {self.train_runs} needs retrain.select 'validation' (each run "
+            raise ConfigError(f"retrain.train_runs {self.train_runs} needs retrain.select 'validation' (each run "
                              "chooses its checkpoint on validation rollouts and is scored on the shared test rollouts)")
         for name in ("eval_every", "eval_n", "train_runs"):
             if getattr(self, name) < 1:
-                raise ValueError(f"retrain.{name} must be >= 1, got {getattr(self, name)}")
+                raise ConfigError(f"retrain.{name} must be >= 1, got {getattr(self, name)}")
 
 
 @dataclass
@@ -130,11 +130,11 @@ class ExperimentConfig:
 
     def __post_init__(self) -> None:
         if not self.tasks:
-            raise ValueError("tasks must name at least one task")
+            raise ConfigError("tasks must name at least one task")
         for task in self.tasks:
             TASKS.check(task)
         if not self.seeds or len(set(self.seeds)) != len(self.seeds):
-            raise ValueError(f"seeds must be distinct and non-empty, got {self.seeds}")
+            raise ConfigError(f"seeds must be distinct and non-empty, got {self.seeds}")
         for seed in self.seeds:
             check_pipeline_seed(seed)
         CRITICS.check(self.critic)
@@ -142,36 +142,38 @@ class ExperimentConfig:
         if isinstance(self.retrain, dict):
             self.retrain = strict_from_dict(RetrainSpec, self.retrain)
         if not self.methods:
-            raise ValueError("methods must list at least one method")
+            raise ConfigError("methods must list at least one method")
         slugs = [m.slug for m in self.methods]
         if len(set(slugs)) != len(slugs):
-            raise ValueError(f"method names must be distinct, got {[m.name for m in self.methods]}")
+            raise ConfigError(f"method names must be distinct, got {[m.name for m in self.methods]}")
         if self.user:
             from olaf.users.simulated import SimulatedUserConfig
 
             fixed = {"feedback", "intervene"} & set(self.user)
             if fixed:
-                raise ValueError(f"user: {', '.join(sorted(fixed))} is set per method, not here")
+                raise ConfigError(f"user: {', '.join(sorted(fixed))} is set per method, not here")
             try:
                 strict_from_dict(SimulatedUserConfig, self.user)
             except (TypeError, ValueError, OlafError) as exc:
-                raise ValueError(f"user: {exc}") from None
+                raise ConfigError(f"user: {exc}") from None
         check_pretrain(self.pretrain)
         for key, why in self.reasons.items():
             if not isinstance(why, str) or not why.strip():
-                raise ValueError(f"reasons.{key} must be a non-empty line saying why, got {why!r}")
+                raise ConfigError(f"reasons.{key} must be a non-empty line saying why, got {why!r}")
         for name in ("interactions", "k", "rounds", "pretrain_eval_n"):
             if getattr(self, name) < 1:
-                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+                raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.rounds > 1 and self.retrain.train_runs > 1:
-            raise ValueError(f"retrain.train_runs {self.retrain.train_runs} with rounds {self.rounds}: several "
+            raise ConfigError(f"retrain.train_runs {self.retrain.train_runs} with rounds {self.rounds}: several "
                              "training runs per cell are built for one round only (a round collects with one policy)")
         for method in self.methods:
             settings = self.relabel_settings(method)
-            if settings is not None and settings.critic != "openai" and not Proposal(settings.proposal).chooses:
-                raise ValueError(f"method {method.name!r}: proposal {settings.proposal!r} needs an LLM that writes "
-                                 f"actions; set critic to 'openai' (the {settings.critic} critic "
-                                 "chooses among one-dimensional moves)")
+            if (settings is not None and not critic_traits(settings.critic).writes_actions
+                    and not Proposal(settings.proposal).chooses):
+                writers = [name for name, traits in TRAITS.items() if traits.writes_actions]
+                raise ConfigError(f"method {method.name!r}: proposal {settings.proposal!r} needs an LLM critic "
+                                  f"that writes actions ({', '.join(writers)}); the {settings.critic} critic "
+                                  "chooses among one-dimensional moves")
 
     def relabel_settings(self, method: MethodSpec) -> RelabelConfig | None:
         """The method's relabel settings with its critic resolved (None: the method is not relabeled)."""
@@ -179,7 +181,7 @@ class ExperimentConfig:
 
     def critic_options_for(self, critic: str) -> dict[str, Any]:
         """The backend options a relabeling with ``critic`` gets (only the LLM critic takes any)."""
-        return self.critic_options if critic == "openai" else {}
+        return self.critic_options if critic_traits(critic).takes_options else {}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ExperimentConfig:
@@ -205,11 +207,11 @@ def check_pretrain(settings: dict[str, Any]) -> None:
     from olaf.policies import POLICIES
 
     if "demos" in settings:
-        raise ValueError("pretrain.demos: the number of demos M is the top-level 'demos'")
+        raise ConfigError("pretrain.demos: the number of demos M is the top-level 'demos'")
     known = pretrain_settings()
     unknown = sorted(set(settings) - set(known))
     if unknown:
-        raise ValueError(f"pretrain: unknown setting(s) {unknown}; known: {', '.join(known)}")
+        raise ConfigError(f"pretrain: unknown setting(s) {unknown}; known: {', '.join(known)}")
     for key, value in settings.items():
         number = isinstance(value, (int, float)) and not isinstance(value, bool)
         if key == "policy":
@@ -221,7 +223,7 @@ def check_pretrain(settings: dict[str, Any]) -> None:
         else:
             ok = isinstance(value, str) and bool(value)
         if not ok:
-            raise ValueError(f"pretrain.{key} must be {known[key]}, got {value!r}")
+            raise ConfigError(f"pretrain.{key} must be {known[key]}, got {value!r}")
 
 
 def load_config(source: str, overrides: dict[str, Any] | None = None) -> ExperimentConfig:

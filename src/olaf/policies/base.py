@@ -12,6 +12,7 @@ from torch import nn
 
 from olaf.config import strict_from_dict
 from olaf.data.schema import ACTION_DIM
+from olaf.errors import ConfigError
 from olaf.policies.gmm import GMMHead
 from olaf.policies.resnet import ImageEncoder
 
@@ -40,14 +41,14 @@ class PolicyConfig:
     def __post_init__(self) -> None:
         self.obs_keys = tuple(self.obs_keys)
         if not self.obs_keys:
-            raise ValueError("obs_keys must name at least one observation")
+            raise ConfigError("obs_keys must name at least one observation")
         for name in ("num_modes", "batch_size", "image_feature_dim", "resnet_width"):
             if getattr(self, name) < 1:
-                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+                raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.lr <= 0:
-            raise ValueError(f"lr must be > 0, got {self.lr}")
+            raise ConfigError(f"lr must be > 0, got {self.lr}")
         if not 0.1 <= self.crop_ratio <= 1.0:
-            raise ValueError(f"crop_ratio must be in [0.1, 1], got {self.crop_ratio}")
+            raise ConfigError(f"crop_ratio must be in [0.1, 1], got {self.crop_ratio}")
 
     @property
     def history(self) -> int:
@@ -60,7 +61,7 @@ class PolicyConfig:
     @classmethod
     def preset(cls, name: str, **overrides: Any) -> PolicyConfig:
         if name not in cls.presets:
-            raise ValueError(f"unknown preset {name!r} for {cls.__name__}; known: {sorted(cls.presets)}")
+            raise ConfigError(f"unknown preset {name!r} for {cls.__name__}; known: {sorted(cls.presets)}")
         return cls.from_dict({**cls.presets[name], **overrides})
 
 

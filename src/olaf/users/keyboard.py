@@ -33,13 +33,10 @@ class KeyboardUser(HumanUser):
     name = "keyboard"
 
     def __init__(self, hz: float = 20.0, stdin: TextIO | None = None, stdout: TextIO | None = None,
-                 readback: str = "embedded", k: int = 15) -> None:
-        reader = None
-        if readback != "none":
-            from olaf.critic import CRITICS
-            from olaf.critic.readback import Reader
-
-            reader = Reader(CRITICS.check(readback), k=k)
+                 reader=None) -> None:
+        """``reader``: an :class:`olaf.critic.readback.Reader` that says back what the critic made of each
+        correction (built by the caller, with the K the labels use), or None for no read-back."""
+        if reader is not None:
             reader.warm()
         super().__init__(Controls(hz=hz), kind="person", reader=reader)
         self.stdin = stdin or sys.stdin

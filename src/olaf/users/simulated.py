@@ -24,6 +24,7 @@ from olaf.envs import make_expert
 from olaf.envs.base import TaskEnv
 from olaf.envs.expert import ScriptedExpert
 from olaf.envs.geometry import yaw_of
+from olaf.errors import ConfigError
 from olaf.users import phrases
 from olaf.users.base import FEEDBACK_KINDS, Correction, User
 from olaf.users.human import TELEOP_SPEED
@@ -62,21 +63,22 @@ class SimulatedUserConfig:
 
     def __post_init__(self) -> None:
         if self.feedback not in FEEDBACK_KINDS:
-            raise ValueError(f"feedback must be one of {FEEDBACK_KINDS}, got {self.feedback!r}")
+            raise ConfigError(f"feedback must be one of {FEEDBACK_KINDS}, got {self.feedback!r}")
         if self.reference not in REFERENCES:
-            raise ValueError(f"reference must be one of {REFERENCES}, got {self.reference!r}")
+            raise ConfigError(f"reference must be one of {REFERENCES}, got {self.reference!r}")
         if self.intervener not in INTERVENERS:
-            raise ValueError(f"intervener must be one of {INTERVENERS}, got {self.intervener!r}")
+            raise ConfigError(f"intervener must be one of {INTERVENERS}, got {self.intervener!r}")
         for name in ("key_lag_steps", "key_hold_steps"):
-            if getattr(self, name) < (1 if name == "key_hold_steps" else 0):
-                raise ValueError(f"{name} must be >= {1 if name == 'key_hold_steps' else 0}, got {getattr(self, name)}")
+            least = 1 if name == "key_hold_steps" else 0
+            if getattr(self, name) < least:
+                raise ConfigError(f"{name} must be >= {least}, got {getattr(self, name)}")
         for name in ("delay_steps", "intervention_steps"):
             low, high = getattr(self, name)
             if not 0 <= low <= high:
-                raise ValueError(f"{name} must be (low, high) with 0 <= low <= high, got {(low, high)}")
+                raise ConfigError(f"{name} must be (low, high) with 0 <= low <= high, got {(low, high)}")
         for name in ("vague_rate", "wrong_rate", "key_error_rate"):
             if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
+                raise ConfigError(f"{name} must be in [0, 1], got {getattr(self, name)}")
 
 
 def reference_for(env: TaskEnv, reference: str) -> str:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from olaf.errors import ConfigError
 from olaf.policies.base import PolicyConfig
 
 
@@ -24,6 +25,6 @@ class MLPGMMConfig(PolicyConfig):
         super().__post_init__()
         self.hidden = tuple(int(h) for h in self.hidden)
         if not self.hidden or min(self.hidden) < 1:
-            raise ValueError(f"hidden must be a non-empty list of positive sizes, got {self.hidden}")
+            raise ConfigError(f"hidden must be a non-empty list of positive sizes, got {self.hidden}")
         if not 0.0 <= self.dropout < 1.0:
-            raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
+            raise ConfigError(f"dropout must be in [0, 1), got {self.dropout}")

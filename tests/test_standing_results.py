@@ -1,0 +1,140 @@
+"""The README's standing results recompute from their archives, and the README stays a short guide.
+
+Each row of the table between ``<!-- standing-results:start -->`` and ``<!-- standing-results:end -->``
+names an archive under ``benchmarks/results/``, a task, a method and the method it is taken from.
+The row is recomputed with the project's own report code (``open_report``, ``collect_results``,
+``paired_cells``: what ``benchmarks/tools/seed_intervals.py`` prints) and every printed number must
+match: seeds, mean, Student's t interval over seeds, the bootstrap interval, and the paper's
+difference (``olaf.experiments.paper``, from the methods' ``paper`` labels). Every archive's every
+method must have its row against the archive's first method (BC), negative ones included.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+from pathlib import Path
+
+import pytest
+
+from olaf.experiments.paper import paper_value
+from olaf.experiments.report import collect_results, open_report, paired_cells
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+RESULTS = ROOT / "benchmarks" / "results"
+START, END = "<!-- standing-results:start -->", "<!-- standing-results:end -->"
+COLUMNS = ("archive", "task", "method", "minus", "seeds", "mean", "t", "bootstrap", "paper")
+CHECKED = ("seeds", "mean", "t", "bootstrap", "paper")  # the cells that must equal the recomputed ones
+MAX_LINES = 250
+
+
+def _unquote(cell: str) -> str:
+    return cell.strip().strip("`").strip().replace("\u2212", "-")
+
+
+def standing_rows(text: str) -> list[dict[str, str]]:
+    """The table's rows as {column: cell}, header and separator left out."""
+    if START not in text or END not in text:
+        raise AssertionError(f"README.md has no {START} ... {END} block")
+    block = text.split(START, 1)[1].split(END, 1)[0]
+    lines = [line for line in block.splitlines() if line.strip().startswith("|")]
+    rows = []
+    for line in lines[2:]:  # the header and its |---| line
+        cells = [_unquote(c) for c in line.strip().strip("|").split("|")]
+        if len(cells) != len(COLUMNS):
+            raise AssertionError(f"a standing row has {len(cells)} cells, not {len(COLUMNS)}: {line}")
+        rows.append(dict(zip(COLUMNS, cells)))
+    return rows
+
+
+def _span(seeds: list[int]) -> str:
+    seeds = sorted(seeds)
+    if seeds == list(range(seeds[0], seeds[-1] + 1)):
+        return f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else str(seeds[0])
+    return ", ".join(map(str, seeds))
+
+
+@functools.cache
+def _archive(path: str):
+    config, layout = open_report(ROOT / path)
+    return config, collect_results(config, layout)
+
+
+def recompute(archive: str, task: str, method: str, base: str) -> dict[str, str]:
+    """The row's checked cells, as the README prints them, from the archive alone."""
+    if not archive.startswith("benchmarks/results/") or not (ROOT / archive / "config.json").is_file():
+        raise AssertionError(f"{archive!r} is not an archive under benchmarks/results/")
+    config, results = _archive(archive)
+    methods = {m.name: m for m in config.methods}
+    for name in (method, base):
+        if name not in methods:
+            raise AssertionError(f"{archive} has no method {name!r}; it has {list(methods)}")
+    if task not in config.tasks:
+        raise AssertionError(f"{archive} did not run {task!r}; it ran {config.tasks}")
+    by_seed = {name: {c["seed"]: c for c in results["cells"] if c["task"] == task and c["method"] == name}
+               for name in (method, base)}
+    d = paired_cells(by_seed[method], by_seed[base])
+    if d is None:
+        raise AssertionError(f"{archive}: {method} and {base} share no test rollouts")
+    assert d.seeds == len(config.seeds), f"{archive}: {d.seeds} of {len(config.seeds)} seeds finished"
+    ours, theirs = paper_value(methods[method].paper, task), paper_value(methods[base].paper, task)
+    development = ", development" if archive.startswith("benchmarks/results/development/") else ""
+    return {"seeds": f"{d.seeds} ({_span(config.seeds)}{development})",
+            "mean": f"{d.mean:+.1f}",
+            "t": f"[{d.t_low:+.1f}, {d.t_high:+.1f}]",
+            "bootstrap": f"[{d.low:+.1f}, {d.high:+.1f}]",
+            "paper": f"{ours[0] - theirs[0]:+.1f}" if ours and theirs else "-"}
+
+
+def differences(row: dict[str, str]) -> list[str]:
+    """What the row prints that its archive does not give (empty: the row stands)."""
+    again = recompute(row["archive"], row["task"], row["method"], row["minus"])
+    return [f"{key}: README {row[key]!r}, archive {again[key]!r}" for key in CHECKED if row[key] != again[key]]
+
+
+ROWS = standing_rows(README.read_text())
+
+
+def test_readme_is_a_short_guide_that_opens_with_the_two_commands() -> None:
+    lines = README.read_text().splitlines()
+    assert len(lines) <= MAX_LINES, f"README.md has {len(lines)} lines, more than {MAX_LINES}"
+    head = "\n".join(lines[:6])
+    assert re.search(r"^\s+make demo\b", head, re.M) and re.search(r"^\s+make test\b", head, re.M), head
+
+
+def test_the_table_has_rows_and_each_names_an_archive() -> None:
+    assert ROWS, "the standing-results table is empty"
+    for row in ROWS:
+        assert row["archive"].startswith("benchmarks/results/"), f"a row names no archive: {row}"
+        assert (ROOT / row["archive"] / "config.json").is_file(), f"no archive at {row['archive']}"
+
+
+ROW_IDS = [f"{r['archive'].split('/', 2)[-1]}:{r['method']}-{r['minus']}" for r in ROWS]
+
+
+@pytest.mark.parametrize("row", ROWS, ids=ROW_IDS)
+def test_each_standing_row_recomputes_from_its_archive(row: dict[str, str]) -> None:
+    assert differences(row) == []
+
+
+def test_every_archived_method_is_shown_against_bc() -> None:
+    """The negative rows stand beside the positive ones: no method of an archive is left out."""
+    shown = {(r["archive"], r["task"], r["method"], r["minus"]) for r in ROWS}
+    archives = sorted(p.parent for p in RESULTS.glob("*/*/config.json"))
+    assert archives, "no archives under benchmarks/results/"
+    for folder in archives:
+        archive = folder.relative_to(ROOT).as_posix()
+        config, _ = _archive(archive)
+        base = config.methods[0].name
+        for task in config.tasks:
+            for m in config.methods[1:]:
+                assert (archive, task, m.name, base) in shown, f"README leaves out {archive}: {m.name} - {base}"
+
+
+def test_a_changed_number_is_caught() -> None:
+    row = dict(ROWS[0])
+    row["mean"] = f"{float(row['mean']) + 0.1:+.1f}"
+    assert any(d.startswith("mean:") for d in differences(row))
+    with pytest.raises(AssertionError, match="no method"):
+        recompute(row["archive"], row["task"], "no such method", row["minus"])
