@@ -21,8 +21,8 @@ import torch
 from tqdm import tqdm
 
 from olaf.config import strict_from_dict
-from olaf.data.sequence import SequenceDataset
-from olaf.errors import OlafError
+from olaf.data.sequence import SequenceDataset, recorded_obs_keys
+from olaf.errors import ConfigError, OlafError
 from olaf.files import atomic_write
 from olaf.policies import POLICY_CONFIGS
 from olaf.policies.base import BCPolicy, Normalization
@@ -64,22 +64,25 @@ class TrainConfig:
     def __post_init__(self) -> None:
         POLICY_CONFIGS.check(self.policy)
         if not self.data:
-            raise ValueError("data must name at least one dataset")
+            raise ConfigError("data must name at least one dataset")
         if self.data_weights is not None and len(self.data_weights) != len(self.data):
-            raise ValueError("data_weights must give one weight per dataset")
+            raise ConfigError("data_weights must give one weight per dataset")
         for name in ("epochs", "steps_per_epoch", "eval_n", "eval_workers", "threads"):
             if getattr(self, name) < 1:
-                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+                raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.eval_every < 0:
-            raise ValueError(f"eval_every must be >= 0 (0: no evaluation), got {self.eval_every}")
+            raise ConfigError(f"eval_every must be >= 0 (0: no evaluation), got {self.eval_every}")
         if self.weighting not in WEIGHTINGS:
-            raise ValueError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
+            raise ConfigError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
         check_scheme(self.scheme)
         check_precision(self.precision)
         self.policy_config()  # fail early on a bad preset or override
 
-    def policy_config(self) -> Any:
-        return POLICY_CONFIGS.load(self.policy).preset(self.preset, **self.policy_overrides)
+    def policy_config(self, obs_keys: list[str] | None = None) -> Any:
+        """The policy's settings: its preset with the overrides; ``obs_keys`` (what the data says to
+        train on) replaces the preset's observation keys unless an override sets them."""
+        defaults = {"obs_keys": obs_keys} if obs_keys else {}
+        return POLICY_CONFIGS.load(self.policy).preset(self.preset, **{**defaults, **self.policy_overrides})
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
@@ -176,7 +179,7 @@ def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite:
         init, info = load_policy(config.init)
         if init.name != config.policy:
             raise OlafError(f"init checkpoint {config.init} is a {init.name} policy; this run trains {config.policy}")
-    policy_config = init.config if init is not None else config.policy_config()
+    policy_config = init.config if init is not None else config.policy_config(recorded_obs_keys(config.data[0]))
     data = SequenceDataset(config.data, policy_config.obs_keys, policy_config.history, config.data_weights,
                            allow_incomplete=config.allow_incomplete)
     if init is not None and info.task != data.task:

@@ -64,7 +64,8 @@ def test_round_trip_keeps_every_array_and_attribute(tmp_path: Path) -> None:
     with h5py.File(path) as f:
         assert f.attrs[SCHEMA_ATTR] == SCHEMA_VERSION
         assert f["data"].attrs["total"] == 12
-        assert json.loads(f["data"].attrs["env_args"]) == ENV_ARGS
+        stored = json.loads(f["data"].attrs["env_args"])
+        assert {k: v for k, v in stored.items() if k != "env_version"} == {**ENV_ARGS, "type": 1}  # robomimic's name
         assert f["data/demo_1"].attrs["num_samples"] == 7
     assert check_dataset(path).samples == 12
 

@@ -74,7 +74,8 @@ def test_info_json_has_lerobots_fields(exported) -> None:
         "object[0]", "object[1]"]
     assert features["action"] == {"dtype": "float32", "shape": [7],
                                   "names": ["dx", "dy", "dz", "droll", "dpitch", "dyaw", "gripper"]}
-    assert features["intervention"]["dtype"] == "bool" and features["intv_label"]["dtype"] == "int64"
+    assert features["complementary_info.is_intervention"]["dtype"] == "bool"
+    assert features["intv_label"]["dtype"] == "int64"
     for key in ("timestamp", "frame_index", "episode_index", "index", "task_index"):
         assert features[key]["shape"] == [1]
 
@@ -86,7 +87,8 @@ def test_parquet_schemas_and_index_continuity(exported) -> None:
     assert schema.field("observation.state").type == pa.list_(pa.float32(), 13)
     assert schema.field("action").type == pa.list_(pa.float32(), 7)
     assert schema.field("sim_state").type == pa.list_(pa.float64(), 20)
-    assert schema.field("intervention").type == pa.bool_() and schema.field("timestamp").type == pa.float32()
+    assert schema.field("complementary_info.is_intervention").type == pa.bool_()
+    assert schema.field("timestamp").type == pa.float32()
     cols = data.to_pydict()
     assert cols["index"] == list(range(28))
     assert cols["episode_index"] == [0] * 12 + [1] * 7 + [2] * 9
@@ -117,7 +119,7 @@ def test_stats_match_numpy(exported) -> None:
     assert set(action) == {"min", "max", "mean", "std", "count", *(f"q{int(q * 100):02d}" for q in QUANTILES)}
     meta = pq.read_table(root / "meta/episodes/chunk-000/file-000.parquet").to_pydict()
     assert np.allclose(meta["stats/action/mean"][1], episodes[1].actions.astype(np.float32).mean(0))
-    assert meta["stats/intervention/count"] == [[12], [7], [9]]
+    assert meta["stats/complementary_info.is_intervention/count"] == [[12], [7], [9]]
 
 
 def test_running_stats_combine_like_one_pass() -> None:
@@ -198,7 +200,13 @@ def test_images_embedded_without_videos(tmp_path: Path) -> None:
     first = np.asarray(Image.open(BytesIO(column[0].as_py()["bytes"])))
     assert np.array_equal(first, episodes[0].obs["agentview_image"][0])
     report = import_lerobot(tmp_path / "lr", tmp_path / "back.hdf5")
-    assert report.skipped == ["observation.images.agentview"]  # cameras are not imported
+    assert report.skipped == []
+    (_, back), = list(iter_episodes(tmp_path / "back.hdf5"))
+    assert np.array_equal(back.obs["agentview_image"], episodes[0].obs["agentview_image"])  # PNG: exact
+    report = import_lerobot(tmp_path / "lr", tmp_path / "low.hdf5", cameras=False)
+    assert report.skipped == ["observation.images.agentview"]
+    (_, low), = list(iter_episodes(tmp_path / "low.hdf5"))
+    assert "agentview_image" not in low.obs
 
 
 def test_bad_input_is_one_clear_error_and_out_is_never_half_written(tmp_path: Path, exported) -> None:
@@ -242,22 +250,24 @@ def test_an_interrupted_export_leaves_no_out(tmp_path: Path, monkeypatch: pytest
     assert calls == [1] and not (tmp_path / "lr").exists() and not list(tmp_path.glob(".lr*"))
 
 
-def test_a_dagger_recording_imports_with_its_intervention_flags(tmp_path: Path) -> None:
-    """A folder as lerobot-rollout's DAgger strategy writes it (no olaf columns): who acted becomes
-    the action modes and intervention labels; there are no simulator states."""
+@pytest.mark.parametrize("flag", ["complementary_info.is_intervention", "intervention"])
+def test_a_human_in_the_loop_recording_imports_with_its_intervention_flags(tmp_path: Path, flag: str) -> None:
+    """A folder recorded with lerobot's human-in-the-loop tools (no olaf columns; the flag named as
+    lerobot 0.4.4 names it, or as olaf's exports did before 2026-12-18): who acted becomes the
+    action modes and intervention labels; there are no simulator states."""
     root = tmp_path / "dagger"
     (root / "meta/episodes/chunk-000").mkdir(parents=True)
     (root / "data/chunk-000").mkdir(parents=True)
     features = {"observation.state": {"dtype": "float32", "shape": [6], "names": None},
                 "action": {"dtype": "float32", "shape": [7], "names": None},
-                "intervention": {"dtype": "bool", "shape": [1], "names": None},
+                flag: {"dtype": "bool", "shape": [1], "names": None},
                 **{k: {"dtype": "int64", "shape": [1], "names": None}
                    for k in ("frame_index", "episode_index", "index", "task_index")}}
     (root / "meta/info.json").write_text(json.dumps({"codebase_version": "v3.0", "fps": 30, "features": features,
                                                      "total_episodes": 1, "robot_type": "so100"}))
     n = 5
     pq.write_table(pa.table({"observation.state": [[0.1] * 6] * n, "action": [[0.0] * 7] * n,
-                             "intervention": [False, False, True, True, False], "frame_index": list(range(n)),
+                             flag: [False, False, True, True, False], "frame_index": list(range(n)),
                              "episode_index": [0] * n, "index": list(range(n)), "task_index": [0] * n}),
                    root / "data/chunk-000/file-000.parquet")
     pq.write_table(pa.table({"episode_index": [0], "length": [n]}), root / "meta/episodes/chunk-000/file-000.parquet")
@@ -266,3 +276,191 @@ def test_a_dagger_recording_imports_with_its_intervention_flags(tmp_path: Path) 
     assert episode.action_modes.tolist() == [0, 0, 1, 1, 0]
     assert episode.extras["intv_labels"].tolist() == [0, 0, 1, 1, 0]
     assert episode.states.shape == (n, 0) and episode.obs["state"].shape == (n, 6)
+
+
+def test_the_intervention_flag_has_lerobots_name(exported) -> None:
+    """lerobot 0.4.4 records "a person acted" as complementary_info.is_intervention (HIL-SERL)."""
+    root, episodes = exported
+    info = json.loads((root / "meta/info.json").read_text())
+    assert info["features"]["complementary_info.is_intervention"] == {"dtype": "bool", "shape": [1], "names": None}
+    assert "intervention" not in info["features"]
+    data = pq.read_table(root / "data/chunk-000/file-000.parquet").to_pydict()
+    want = np.concatenate([e.action_modes == int(ActionMode.INTERVENTION) for e in episodes])
+    assert data["complementary_info.is_intervention"] == want.tolist() and "intervention" not in data
+
+
+def test_a_stop_that_ends_the_episode_joins_on_a_frame_that_exists(tmp_path: Path) -> None:
+    """A correction of a stop at the episode's end (step == T) points at the last frame, and keeps its
+    true step in its own column, which the import restores exactly."""
+    last = _episode(6, 0)
+    last.tables["corrections"]["step"] = np.array([6], dtype=np.int64)
+    src = _dataset(tmp_path / "olaf.hdf5", [_episode(5, 1), last])
+    export_lerobot(src, tmp_path / "lr", TASK, videos=False)
+    corrections = pq.read_table(tmp_path / "lr/meta/olaf_corrections.parquet").to_pydict()
+    data = pq.read_table(tmp_path / "lr/data/chunk-000/file-000.parquet").to_pydict()
+    frames = set(zip(data["episode_index"], data["frame_index"]))
+    pairs = list(zip(corrections["episode_index"], corrections["frame_index"]))
+    assert pairs == [(0, 2), (1, 5)] and all(pair in frames for pair in pairs)
+    assert corrections["step"] == [2, 6]
+    import_lerobot(tmp_path / "lr", tmp_path / "back.hdf5")
+    back = [e for _, e in iter_episodes(tmp_path / "back.hdf5")]
+    assert back[1].tables["corrections"]["step"].tolist() == [6]
+    assert back[0].tables["corrections"]["step"].tolist() == [2]
+
+
+def _foreign(root: Path, n: int = 6, episodes: int = 2, fps: int = 30, camera: str | None = None,
+             break_data: str | None = None) -> Path:
+    """A folder as lerobot's LeRobotDataset.create + add_frame + save_episode + finalize writes it:
+    no olaf columns, two tasks, and optionally one camera (``"video"``: AV1 MP4, ``"image"``: PNG)."""
+    (root / "meta/episodes/chunk-000").mkdir(parents=True)
+    (root / "data/chunk-000").mkdir(parents=True)
+    features = {"observation.state": {"dtype": "float32", "shape": [6], "names": None},
+                "action": {"dtype": "float32", "shape": [7], "names": None},
+                **{k: {"dtype": "int64", "shape": [1], "names": None}
+                   for k in ("frame_index", "episode_index", "index", "task_index")},
+                "timestamp": {"dtype": "float32", "shape": [1], "names": None}}
+    total = n * episodes
+    rng = np.random.default_rng(0)
+    # smooth pictures (a lossy codec keeps them close), different in every frame
+    yy, xx = np.mgrid[0:32, 0:32]
+    frames = np.stack([np.stack([(xx * 8 + 5 * t) % 256, (yy * 8 + 3 * t) % 256, np.full_like(xx, 40 * (t % 6))], -1)
+                       for t in range(total)]).astype(np.uint8)
+    columns = {"observation.state": rng.normal(size=(total, 6)).astype(np.float32).tolist(),
+               "action": rng.uniform(-1, 1, size=(total, 7)).astype(np.float32).tolist(),
+               "frame_index": [i % n for i in range(total)], "episode_index": [i // n for i in range(total)],
+               "index": list(range(total)), "task_index": [(i // n) % 2 for i in range(total)],
+               "timestamp": [float(np.float32((i % n) / fps)) for i in range(total)]}
+    meta = {"episode_index": list(range(episodes)), "length": [n] * episodes,
+            "tasks": [[["pick the cube", "stack the cubes"][e % 2]] for e in range(episodes)],
+            "dataset_from_index": [e * n for e in range(episodes)],
+            "dataset_to_index": [(e + 1) * n for e in range(episodes)]}
+    if camera == "image":
+        from io import BytesIO
+
+        from PIL import Image
+
+        features["observation.images.front"] = {"dtype": "image", "shape": [32, 32, 3],
+                                                "names": ["height", "width", "channels"]}
+        pngs = []
+        for frame in frames:
+            buffer = BytesIO()
+            Image.fromarray(frame).save(buffer, format="PNG")
+            pngs.append({"bytes": buffer.getvalue(), "path": None})
+        columns["observation.images.front"] = pngs
+    elif camera == "video":
+        import av
+
+        features["observation.images.front"] = {"dtype": "video", "shape": [32, 32, 3],
+                                                "names": ["height", "width", "channels"]}
+        path = root / "videos/observation.images.front/chunk-000/file-000.mp4"
+        path.parent.mkdir(parents=True)
+        scheduling = os.sched_getscheduler(0), os.sched_getparam(0)  # SVT-AV1 as root changes it
+        with av.open(str(path), "w") as container:
+            stream = container.add_stream("libsvtav1", rate=fps, options={"g": "2", "crf": "30"})
+            stream.pix_fmt, stream.height, stream.width = "yuv420p", 32, 32
+            for i, frame in enumerate(frames):
+                video_frame = av.VideoFrame.from_ndarray(frame, format="rgb24")
+                video_frame.pts = i
+                for packet in stream.encode(video_frame):
+                    container.mux(packet)
+            for packet in stream.encode():
+                container.mux(packet)
+        os.sched_setscheduler(0, *scheduling)
+        key = "videos/observation.images.front"
+        meta.update({f"{key}/chunk_index": [0] * episodes, f"{key}/file_index": [0] * episodes,
+                     f"{key}/from_timestamp": [e * n / fps for e in range(episodes)],
+                     f"{key}/to_timestamp": [(e + 1) * n / fps for e in range(episodes)]})
+    info = {"codebase_version": "v3.0", "fps": fps, "features": features, "total_episodes": episodes,
+            "total_frames": total, "robot_type": "so100", "data_path": DATA_PATH_TEMPLATE,
+            "video_path": "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4"}
+    (root / "meta/info.json").write_text(json.dumps(info))
+    import pandas as pd
+
+    pd.DataFrame({"task_index": [0, 1]}, index=pd.Index(["pick the cube", "stack the cubes"])).to_parquet(
+        root / "meta/tasks.parquet")
+    data_file = root / "data/chunk-000/file-000.parquet"
+    if break_data != "missing":
+        pq.write_table(pa.table(columns), data_file)
+    if break_data == "corrupt":
+        data_file.write_bytes(data_file.read_bytes()[:100])
+    pq.write_table(pa.table(meta), root / "meta/episodes/chunk-000/file-000.parquet")
+    np.save(root.parent / f"{root.name}_frames.npy", frames)
+    return root
+
+
+DATA_PATH_TEMPLATE = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
+
+
+def test_a_lerobot_made_dataset_keeps_its_task_text_and_fps(tmp_path: Path) -> None:
+    import h5py
+
+    import_lerobot(_foreign(tmp_path / "lr"), tmp_path / "d.hdf5")
+    with h5py.File(tmp_path / "d.hdf5") as f:
+        assert int(f["data"].attrs["fps"]) == 30
+    episodes = [e for _, e in iter_episodes(tmp_path / "d.hdf5")]
+    assert [e.attrs["tasks"] for e in episodes] == [["pick the cube"], ["stack the cubes"]]
+
+
+@pytest.mark.parametrize("kind", ["image", "video"])
+def test_a_lerobot_made_dataset_keeps_its_camera(tmp_path: Path, kind: str) -> None:
+    if kind == "video":
+        pytest.importorskip("av")
+    report = import_lerobot(_foreign(tmp_path / "lr", camera=kind), tmp_path / "d.hdf5")
+    assert report.skipped == []
+    frames = np.load(tmp_path / "lr_frames.npy")
+    got = np.concatenate([e.obs["front_image"] for _, e in iter_episodes(tmp_path / "d.hdf5")])
+    assert got.dtype == np.uint8 and got.shape == frames.shape
+    error = np.abs(got.astype(float) - frames).mean(axis=(1, 2, 3))
+    if kind == "image":
+        assert error.max() == 0  # PNG: exact
+    else:
+        assert error.max() < 12, error  # AV1 at crf 30: close, and each frame is its own (not a neighbour's)
+        assert all(error[i] < np.abs(got[i].astype(float) - frames[i + 1]).mean() for i in range(len(frames) - 1))
+
+
+def test_imported_lerobot_data_trains_with_default_settings(tmp_path: Path) -> None:
+    """``olaf import-lerobot`` then ``olaf train --data`` with no --set: training uses the
+    observations the imported file has."""
+    from olaf.train import TrainConfig, train
+
+    import_lerobot(_foreign(tmp_path / "lr"), tmp_path / "d.hdf5")
+    config = TrainConfig(data=[str(tmp_path / "d.hdf5")], policy="mlp-gmm", epochs=1, steps_per_epoch=2)
+    metrics = train(config, tmp_path / "run", progress=False)
+    assert np.isfinite(metrics["epochs"][-1]["loss"])
+    payload = json.loads((tmp_path / "run/config.json").read_text())
+    assert payload["policy_overrides"] == {}
+
+
+def test_keys_that_do_not_match_say_what_to_pass(tmp_path: Path) -> None:
+    from olaf.data.sequence import SequenceDataset
+
+    import_lerobot(_foreign(tmp_path / "lr"), tmp_path / "d.hdf5")
+    with pytest.raises(DatasetError) as caught:
+        SequenceDataset([tmp_path / "d.hdf5"], ["robot0_eef_pos", "object"], 1)
+    assert """--set 'obs_keys=["state"]'""" in str(caught.value)
+
+
+@pytest.mark.parametrize("damage", ["missing", "corrupt"])
+def test_a_failed_import_leaves_no_file_behind(tmp_path: Path, damage: str) -> None:
+    root = _foreign(tmp_path / "lr", break_data=damage)
+    with pytest.raises(DatasetError) as caught:
+        import_lerobot(root, tmp_path / "d.hdf5")
+    if damage == "corrupt":
+        assert str(root / "data/chunk-000/file-000.parquet") in str(caught.value)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["lr", "lr_frames.npy"]  # no file, no temporary
+    _foreign(tmp_path / "ok")
+    import_lerobot(tmp_path / "ok", tmp_path / "d.hdf5")  # a retry needs no --overwrite
+
+
+def test_an_interrupted_import_leaves_no_file_and_keeps_the_old_one(exported, tmp_path: Path) -> None:
+    root, _ = exported
+    out = tmp_path / "back.hdf5"
+    out.write_bytes(b"the previous import")
+
+    def boom(done: int, total: int) -> None:
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        import_lerobot(root, out, overwrite=True, progress=boom)
+    assert out.read_bytes() == b"the previous import"
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".back")]

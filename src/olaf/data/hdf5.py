@@ -15,6 +15,7 @@ import json
 import os
 import shutil
 import signal
+import tempfile
 import threading
 from collections.abc import Iterator
 from pathlib import Path
@@ -24,6 +25,7 @@ import h5py
 import numpy as np
 
 from olaf.data.episode import Episode
+from olaf.data.robomimic import robomimic_env_args, write_masks, written_env_args
 from olaf.data.schema import (
     DIGEST_ATTR,
     INCOMPLETE_ATTR,
@@ -46,6 +48,23 @@ def check_output_path(path: str | Path, overwrite: bool) -> Path:
         raise OlafError(f"{path} is a directory, not a dataset file")
     writable_parent(path)
     return path
+
+
+@contextlib.contextmanager
+def staged_output(path: Path) -> Iterator[Path]:
+    """A fresh temporary file name in ``path``'s folder, to write the whole dataset under; it is
+    moved onto ``path`` only when the block finishes, and removed (with its ``.parts/``) if the
+    block fails. The name is created exclusively (``mkstemp``: never an existing file or a
+    planted symlink), so nothing but this block writes there."""
+    fd, name = tempfile.mkstemp(dir=writable_parent(path), prefix=f".{path.name}.", suffix=".partial")
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+        shutil.rmtree(tmp.with_name(tmp.name + ".parts"), ignore_errors=True)
 
 
 def writable_parent(path: Path) -> Path:
@@ -113,11 +132,13 @@ def episode_digest(group: h5py.Group) -> str:
 
 def _write_root_attrs(data: h5py.Group, root: h5py.File, env_args: dict[str, Any], total: int,
                       attrs: dict[str, Any]) -> None:
+    """The file's attributes and robomimic's filter keys (:mod:`olaf.data.robomimic`)."""
     root.attrs[SCHEMA_ATTR] = SCHEMA_VERSION
     data.attrs["total"] = int(total)
-    data.attrs["env_args"] = json.dumps(env_args)
+    data.attrs["env_args"] = json.dumps(written_env_args(env_args))
     for name, value in attrs.items():
         data.attrs[name] = json.dumps(value) if isinstance(value, (dict, list)) else value
+    write_masks(root, list(data.keys()))
 
 
 @contextlib.contextmanager
@@ -232,10 +253,14 @@ def episode_names(f: h5py.File) -> list[str]:
 
 
 def env_args_of(f: h5py.File) -> dict[str, Any]:
+    """The file's ``env_args``, with robomimic's ``type`` key even where an older file lacks it."""
     try:
-        return json.loads(f["data"].attrs["env_args"])
+        args = json.loads(f["data"].attrs["env_args"])
     except (KeyError, json.JSONDecodeError) as exc:
         raise DatasetError(f"{f.filename}: data.attrs['env_args'] is missing or not JSON") from exc
+    if not isinstance(args, dict):
+        raise DatasetError(f"{f.filename}: data.attrs['env_args'] is {type(args).__name__}, not a JSON object")
+    return robomimic_env_args(args)
 
 
 def decode_attr(value: Any) -> Any:

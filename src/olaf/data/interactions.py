@@ -106,7 +106,13 @@ def stops_of(episode: Episode, name: str) -> list[dict[str, Any]]:
     rows = []
     for j in range(len(table["step"])):
         intent = table["intent"][j]
-        rows.append({"step": int(table["step"][j]), "text": str(table["text"][j]), "kind": str(table["kind"][j]),
+        step, text = int(table["step"][j]), str(table["text"][j])
+        if not 0 <= step <= len(episode):  # a stop comes after a step: 1..T (0: before the first)
+            raise DatasetError(f"{name}: stop {j} is at step {step}, outside the episode's {len(episode)} steps")
+        if "\x00" in text:
+            raise DatasetError(f"{name}: stop {j}'s correction contains U+0000 (NUL), which cannot be stored "
+                               "again; fix or drop that episode")
+        rows.append({"step": step, "text": text, "kind": str(table["kind"][j]),
                      "mistake": str(table["mistake"][j]), "intent": json.loads(intent) if intent else None,
                      "state": np.asarray(table["state"][j])})
     return rows

@@ -7,6 +7,7 @@ it, padded at the episode's start by repeating its first observation (as robomim
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -14,11 +15,24 @@ import numpy as np
 
 from olaf.data.hdf5 import decode_attr, env_args_of, episode_names, open_dataset
 from olaf.data.interactions import INTV_LABELS_KEY, STATUS_KEY, IntvLabel, RelabelStatus
-from olaf.data.schema import INCOMPLETE_ATTR, ActionMode
+from olaf.data.schema import INCOMPLETE_ATTR, OBS_KEYS_ATTR, ActionMode
 from olaf.data.validate import check_dataset
-from olaf.errors import DatasetError
+from olaf.errors import ConfigError, DatasetError
 
 WEIGHTS_KEY = "weights"
+
+
+def recorded_obs_keys(path: str | Path) -> list[str] | None:
+    """The observation keys a dataset says to train on by default (an imported LeRobot dataset's
+    own), or None where it says nothing (the policy's defaults apply)."""
+    with open_dataset(path) as f:
+        value = f["data"].attrs.get(OBS_KEYS_ATTR) if "data" in f else None
+    if value is None:
+        return None
+    keys = decode_attr(value)
+    if not (isinstance(keys, list) and keys and all(isinstance(k, str) for k in keys)):
+        raise DatasetError(f"{path}: data.attrs[{OBS_KEYS_ATTR!r}] is {value!r}, not a list of observation keys")
+    return keys
 
 
 def step_labels(group) -> np.ndarray:
@@ -36,10 +50,10 @@ class SequenceDataset:
         if not paths:
             raise DatasetError("no datasets given")
         if history < 1:
-            raise ValueError(f"history must be >= 1, got {history}")
+            raise ConfigError(f"history must be >= 1, got {history}")
         dataset_weights = list(dataset_weights or [1.0] * len(paths))
         if len(dataset_weights) != len(paths):
-            raise ValueError("dataset_weights must give one weight per dataset")
+            raise ConfigError("dataset_weights must give one weight per dataset")
         self.obs_keys = tuple(obs_keys)
         self.history = history
         self.paths = [str(p) for p in paths]
@@ -65,8 +79,9 @@ class SequenceDataset:
                     group = f["data"][name]
                     missing = [k for k in self.obs_keys if k not in group["obs"]]
                     if missing:
-                        raise DatasetError(f"{path}: data/{name}/obs lacks {missing} "
-                                           f"(has {sorted(group['obs'])})")
+                        has = json.dumps(sorted(group["obs"]))
+                        raise DatasetError(f"{path}: data/{name}/obs lacks {missing} (has {has}); to train on "
+                                           f"what it has, pass --set 'obs_keys={has}'")
                     n = int(group.attrs["num_samples"])
                     for key in self.obs_keys:
                         obs[key].append(group["obs"][key][()])

@@ -11,6 +11,7 @@ import numpy as np
 
 from olaf.data.hdf5 import decode_attr, episode_digest, open_dataset
 from olaf.data.interactions import CORRECTION_FIELDS, CORRECTIONS_KEY, INTV_LABEL_VALUES, INTV_LABELS_KEY
+from olaf.data.robomimic import mask_problems
 from olaf.data.schema import (
     ACTION_DIM,
     ACTION_MODE_VALUES,
@@ -157,11 +158,18 @@ def validate_dataset(path: str | Path) -> ValidationReport:
         if "env_args" in data.attrs:
             try:
                 env_args = json.loads(data.attrs["env_args"])
-                for key in ("env_name", "env_type", "env_kwargs"):
-                    if key not in env_args:
-                        report.problems.append(f"data.attrs['env_args']: missing {key!r}")
+                if not isinstance(env_args, dict):
+                    report.problems.append(f"data.attrs['env_args'] is a JSON {type(env_args).__name__}, not an "
+                                           "object")
+                else:
+                    for key in ("env_name", "env_kwargs"):
+                        if key not in env_args:
+                            report.problems.append(f"data.attrs['env_args']: missing {key!r}")
+                    if "type" not in env_args and "env_type" not in env_args:
+                        report.problems.append("data.attrs['env_args']: missing 'type' (robomimic's env type)")
             except json.JSONDecodeError:
                 report.problems.append("data.attrs['env_args'] is not valid JSON")
+        report.problems += mask_problems(f, list(data.keys()))
         names = list(data.keys())
         for name in names:
             if not name.startswith(EPISODE_PREFIX):
