@@ -12,6 +12,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from olaf.envs import pretrain_defaults
+from olaf.policies.recipe import DEFAULT_RECIPE, recipe_settings
 from olaf.seeds import EVAL_SEED_BASE
 from olaf.train import TrainConfig
 
@@ -20,8 +21,10 @@ def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Pat
                    epochs: int | None = None, steps_per_epoch: int | None = None, eval_every: int = 0,
                    eval_n: int = 50, eval_seed: int = EVAL_SEED_BASE, eval_workers: int = 1, scheme: str = "uniform",
                    scheme_options: dict[str, float] | None = None, init: str | Path | None = None,
-                   allow_incomplete: bool = False, device: str = "auto") -> TrainConfig:
-    """The training config for retraining on ``data`` (demos first, then interaction datasets)."""
+                   allow_incomplete: bool = False, device: str = "auto",
+                   recipe: str = DEFAULT_RECIPE) -> TrainConfig:
+    """The training config for retraining on ``data`` (demos first, then interaction datasets), optimized
+    with the named ``recipe`` (olaf.policies.recipe.RECIPES)."""
     settings = pretrain_defaults(task)
     policy, preset, overrides = settings.policy, settings.preset, {}
     if like is not None:
@@ -34,4 +37,4 @@ def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Pat
                        steps_per_epoch=steps_per_epoch or settings.steps_per_epoch, eval_every=eval_every,
                        eval_n=eval_n, eval_seed=eval_seed, eval_workers=eval_workers, scheme=scheme,
                        scheme_options=dict(scheme_options or {}), init=None if init is None else str(init),
-                       allow_incomplete=allow_incomplete, device=device)
+                       allow_incomplete=allow_incomplete, device=device, **recipe_settings(recipe))

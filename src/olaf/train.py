@@ -9,6 +9,7 @@ never stopped.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import time
@@ -28,6 +29,7 @@ from olaf.policies import POLICY_CONFIGS
 from olaf.policies.base import BCPolicy, Normalization
 from olaf.policies.checkpoint import build_policy, load_policy, read_checkpoint, save_checkpoint
 from olaf.policies.device import autocast, check_precision, resolve_device
+from olaf.policies.recipe import WeightAverage, check_recipe, lr_factor
 from olaf.policies.weighting import check_scheme, class_mix, scheme_weights
 from olaf.seeds import EVAL_SEED_BASE
 
@@ -60,6 +62,11 @@ class TrainConfig:
     allow_incomplete: bool = False  # train on datasets whose run stopped early (they say so)
     device: str = "auto"  # auto, cpu, cuda, cuda:N, mps (olaf.policies.device)
     precision: str = "fp32"  # or bf16: autocast for the forward pass
+    # how the weights are optimized (olaf.policies.recipe; RECIPES names sets of these)
+    ema_decay: float = 0.0  # > 0: checkpoints hold an exponential moving average of the weights
+    lr_schedule: str = "constant"  # or "cosine" (down to a tenth of lr at the last step)
+    warmup_steps: int = 0  # linear learning-rate warm-up over the first steps
+    grad_clip: float = 0.0  # > 0: the gradient's norm is clipped to it
 
     def __post_init__(self) -> None:
         POLICY_CONFIGS.check(self.policy)
@@ -76,6 +83,7 @@ class TrainConfig:
             raise ConfigError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
         check_scheme(self.scheme)
         check_precision(self.precision)
+        check_recipe(self.ema_decay, self.lr_schedule, self.warmup_steps, self.grad_clip)
         self.policy_config()  # fail early on a bad preset or override
 
     def policy_config(self, obs_keys: list[str] | None = None) -> Any:
@@ -112,7 +120,8 @@ def _to_device(array: np.ndarray, device: torch.device) -> torch.Tensor:
 
 
 def train_epoch(policy: BCPolicy, optimizer: torch.optim.Optimizer, data: SequenceDataset,
-                config: TrainConfig, epoch: int, progress: bool = True, device: torch.device | None = None) -> float:
+                config: TrainConfig, epoch: int, progress: bool = True, device: torch.device | None = None,
+                average: WeightAverage | None = None) -> float:
     generator = _epoch_generator(config.seed, epoch)
     device = device or torch.device("cpu")
     torch.manual_seed(config.seed * 1_000_003 + epoch)  # dropout
@@ -135,7 +144,15 @@ def train_epoch(policy: BCPolicy, optimizer: torch.optim.Optimizer, data: Sequen
             loss = nll.mean()
         optimizer.zero_grad()
         loss.backward()
+        if config.grad_clip > 0:
+            torch.nn.utils.clip_grad_norm_(policy.parameters(), config.grad_clip)
+        done = (epoch - 1) * config.steps_per_epoch + step  # optimizer steps before this one
+        factor = lr_factor(done, config.epochs * config.steps_per_epoch, config.lr_schedule, config.warmup_steps)
+        for group in optimizer.param_groups:
+            group["lr"] = policy.config.lr * factor
         optimizer.step()
+        if average is not None:
+            average.update(policy)
         losses.append(float(loss.detach()))
         if step % 20 == 0:
             bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}")
@@ -196,12 +213,16 @@ def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite:
         policy = build_policy(config.policy, asdict(policy_config), data.obs_shapes, Normalization.fit(data.obs))
     policy.to(device)
     optimizer = torch.optim.Adam(policy.parameters(), lr=policy_config.lr, weight_decay=policy_config.weight_decay)
+    average = WeightAverage(policy, config.ema_decay) if config.ema_decay > 0 else None
     metrics: dict[str, Any] = {"epochs": [], "evals": []}
     start_epoch = 1
     if resume and last.exists():
         payload = read_checkpoint(last)
-        policy.load_state_dict(payload["state_dict"])
+        # with weight averaging the checkpoint's weights are the average; the optimizer's are kept apart
+        policy.load_state_dict(payload["train_state"].get("weights", payload["state_dict"]))
         optimizer.load_state_dict(payload["train_state"]["optimizer"])
+        if average is not None:
+            average.load_state_dict(payload["train_state"]["average"])
         metrics = payload["train_state"]["metrics"]
         start_epoch = payload["train_state"]["epoch"] + 1
     metrics["data"] = class_mix(data.labels, data.weights)  # what the run trains on, per class
@@ -212,18 +233,27 @@ def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite:
         print(f"train {config.policy} ({config.preset}, {n_params / 1e6:.2f}M parameters, {device}, "
               f"{config.precision}) on {len(data)} samples from {len(config.data)} dataset(s), task {data.task}, "
               f"epochs {start_epoch}-{config.epochs}")
+
+    def save(path: Path, train_state: dict[str, Any] | None = None) -> None:
+        """A checkpoint holds the weights a rollout runs: the average, where there is one."""
+        with average.applied(policy) if average is not None else contextlib.nullcontext():
+            save_checkpoint(path, policy, data.task, data.env_args, train_state=train_state)
+
     for epoch in range(start_epoch, config.epochs + 1):
         t0 = time.time()
-        loss = train_epoch(policy, optimizer, data, config, epoch, progress, device)
+        loss = train_epoch(policy, optimizer, data, config, epoch, progress, device, average)
         metrics["epochs"].append({"epoch": epoch, "loss": loss, "seconds": time.time() - t0})
         state = {"optimizer": optimizer.state_dict(), "epoch": epoch, "metrics": metrics}
-        save_checkpoint(last, policy, data.task, data.env_args, train_state=state)
+        if average is not None:
+            state["average"] = average.state_dict()
+            state["weights"] = {k: v.detach().clone() for k, v in policy.state_dict().items()}
+        save(last, state)
         line = f"epoch {epoch}/{config.epochs}: loss {loss:.4f} ({time.time() - t0:.1f} s)"
         if config.eval_every and (epoch % config.eval_every == 0 or epoch == config.epochs):
             from olaf.evaluate import Rollouts, evaluate
 
             ckpt = out / f"epoch_{epoch}.pt"
-            save_checkpoint(ckpt, policy, data.task, data.env_args)
+            save(ckpt)
             result = evaluate(ckpt, data.task, n=config.eval_n, seed=config.eval_seed, horizon=config.eval_horizon,
                               progress=progress, rollouts=rollouts or Rollouts(config.eval_workers))
             metrics["evals"].append({"epoch": epoch, "success_rate": result.success_rate,
@@ -231,7 +261,7 @@ def train(config: TrainConfig, out: str | Path, resume: bool = False, overwrite:
                                      "outcomes": [int(e["success"]) for e in result.episodes]})
             metrics.update(_summary(metrics["evals"]))
             state["metrics"] = metrics
-            save_checkpoint(last, policy, data.task, data.env_args, train_state=state)
+            save(last, state)
             line += f"; success {result.successes}/{result.n} = {result.success_rate:.0%}"
         _write_json(out / "metrics.json", metrics)
         if progress:

@@ -23,6 +23,7 @@ from olaf.envs import TASKS
 from olaf.envs.base import PretrainDefaults
 from olaf.errors import ConfigError, OlafError
 from olaf.experiments.paper import check_paper_row
+from olaf.policies.recipe import DEFAULT_RECIPE, recipe_settings
 from olaf.policies.weighting import check_scheme
 from olaf.relabel import RelabelConfig
 from olaf.seeds import check_pipeline_seed
@@ -88,10 +89,15 @@ class RetrainSpec:
     # each choosing its checkpoint on validation; the cell scores their mean on the shared test rollouts
     train_runs: int = 1
     device: str = "auto"  # where cells train (olaf.policies.device); rollouts stay on CPU workers
+    recipe: str = DEFAULT_RECIPE  # how cells are optimized (olaf.policies.recipe.RECIPES)
 
     def __post_init__(self) -> None:
         if self.init not in INITS:
             raise ConfigError(f"retrain.init must be one of {INITS}, got {self.init!r}")
+        try:
+            recipe_settings(self.recipe)
+        except ConfigError as exc:
+            raise ConfigError(f"retrain.recipe: {exc}") from None
         if self.select not in SELECTIONS:
             raise ConfigError(f"retrain.select must be one of {SELECTIONS}, got {self.select!r}")
         if (self.select == "validation") != (self.test_n > 0):

@@ -1,0 +1,103 @@
+"""How a policy is optimized, apart from what it is: weight averaging, the learning-rate schedule
+and gradient clipping, and the named recipes that fix them.
+
+A recipe is a set of :class:`olaf.train.TrainConfig` settings (``ema_decay``, ``lr_schedule``,
+``warmup_steps``, ``grad_clip``). ``RECIPES`` names them, so an experiment or the page can say which
+one trains a cell; ``"plain"`` is the recipe every result up to 2026-12-18 was trained with (Adam at
+a constant learning rate, no averaging, no clipping), kept so those results still reproduce.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import torch
+
+from olaf.errors import ConfigError
+
+LR_SCHEDULES = ("constant", "cosine")
+COSINE_FLOOR = 0.1  # a cosine schedule ends at this fraction of the base learning rate
+
+RECIPES: dict[str, dict[str, Any]] = {
+    "plain": {"ema_decay": 0.0, "lr_schedule": "constant", "warmup_steps": 0, "grad_clip": 0.0},
+    # the field's usual stabilizers (diffusion policy's and LeRobot's EMA of the weights, warm-up
+    # then cosine decay, gradient-norm clipping)
+    "stable": {"ema_decay": 0.999, "lr_schedule": "cosine", "warmup_steps": 200, "grad_clip": 1.0},
+}
+
+
+DEFAULT_RECIPE = "plain"  # what every retraining uses unless a config names another
+
+
+def recipe_settings(name: str) -> dict[str, Any]:
+    """The TrainConfig settings of the recipe ``name`` (an unknown name names the known ones)."""
+    if name not in RECIPES:
+        raise ConfigError(f"unknown training recipe {name!r}; known: {', '.join(RECIPES)}")
+    return dict(RECIPES[name])
+
+
+def check_recipe(ema_decay: float, lr_schedule: str, warmup_steps: int, grad_clip: float) -> None:
+    if not 0.0 <= ema_decay < 1.0:
+        raise ConfigError(f"ema_decay must be in [0, 1) (0: no averaging), got {ema_decay}")
+    if lr_schedule not in LR_SCHEDULES:
+        raise ConfigError(f"lr_schedule must be one of {LR_SCHEDULES}, got {lr_schedule!r}")
+    if warmup_steps < 0:
+        raise ConfigError(f"warmup_steps must be >= 0, got {warmup_steps}")
+    if grad_clip < 0:
+        raise ConfigError(f"grad_clip must be >= 0 (0: no clipping), got {grad_clip}")
+
+
+def lr_factor(step: int, total_steps: int, schedule: str, warmup_steps: int) -> float:
+    """The learning rate's multiplier before optimizer step ``step`` (0-based) of ``total_steps``:
+    a linear warm-up over ``warmup_steps``, then constant or a cosine down to ``COSINE_FLOOR``."""
+    if warmup_steps and step < warmup_steps:
+        return (step + 1) / warmup_steps
+    if schedule == "constant":
+        return 1.0
+    span = max(1, total_steps - warmup_steps)
+    progress = min(1.0, (step - warmup_steps) / span)
+    return COSINE_FLOOR + (1.0 - COSINE_FLOOR) * 0.5 * (1.0 + math.cos(math.pi * progress))
+
+
+class WeightAverage:
+    """An exponential moving average of a model's floating-point weights and buffers.
+
+    The decay warms up as ``min(decay, (1 + n) / (10 + n))`` after ``n`` updates, so the first
+    steps' random weights do not dominate the average; integer buffers are copied.
+    """
+
+    def __init__(self, model: torch.nn.Module, decay: float) -> None:
+        self.decay = decay
+        self.updates = 0
+        self.shadow = {k: v.detach().clone() for k, v in model.state_dict().items()}
+
+    @torch.no_grad()
+    def update(self, model: torch.nn.Module) -> None:
+        self.updates += 1
+        d = min(self.decay, (1 + self.updates) / (10 + self.updates))
+        for key, value in model.state_dict().items():
+            shadow = self.shadow[key]
+            if value.dtype.is_floating_point:
+                shadow.mul_(d).add_(value.detach(), alpha=1.0 - d)
+            else:
+                shadow.copy_(value)
+
+    @contextmanager
+    def applied(self, model: torch.nn.Module) -> Iterator[None]:
+        """The model holds the averaged weights inside the block, its own again after it."""
+        own = {k: v.detach().clone() for k, v in model.state_dict().items()}
+        model.load_state_dict(self.shadow)
+        try:
+            yield
+        finally:
+            model.load_state_dict(own)
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"decay": self.decay, "updates": self.updates, "shadow": self.shadow}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.decay, self.updates = state["decay"], state["updates"]
+        self.shadow = {k: v.clone() for k, v in state["shadow"].items()}
