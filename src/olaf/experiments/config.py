@@ -48,6 +48,7 @@ class MethodSpec:
     feedback: str = "long"  # the simulated user's feedback kind in the interactions
     intervene: bool = False  # the user takes over after stopping (Table II)
     relabel: RelabelConfig | None = None  # its critic None: the experiment's critic
+    recipe: str | None = None  # how its cells are optimized (olaf.policies.recipe); None: retrain.recipe
     # the paper's row this method reproduces ("I: OLAF (long feedback)", olaf.experiments.paper), printed
     # beside it in the report; a label, not a setting: methods that differ only in it are the same method
     paper: str = field(default="", compare=False)
@@ -60,6 +61,11 @@ class MethodSpec:
         except OlafError as exc:
             raise ConfigError(f"method {self.name!r}: {exc}") from None
         check_scheme(self.scheme)
+        if self.recipe is not None:
+            try:
+                recipe_settings(self.recipe)
+            except ConfigError as exc:
+                raise ConfigError(f"method {self.name!r}: {exc}") from None
         if self.feedback not in FEEDBACK_KINDS:
             raise ConfigError(f"method {self.name!r}: feedback must be one of {FEEDBACK_KINDS}, got {self.feedback!r}")
         if isinstance(self.relabel, dict):
