@@ -150,3 +150,47 @@ def test_train_refuses_a_damaged_dataset_in_one_line(damage: str, can_demos: Pat
     result = _run("train", "--data", str(path), "--policy", "mlp-gmm", "--epochs", "1", "--steps-per-epoch", "1",
                   "--out", str(tmp_path / "run"))
     assert result.returncode == 2 and "invalid dataset" in result.stderr and "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["serve", "--port", "70000"], "argument --port: must be 0-65535, got 70000"),
+        (["serve", "--port", "0", "--hz", "-5"], "argument --hz: must be > 0, got -5"),
+        (["serve", "--port", "0", "--display", "100000"], "argument --display: must be 0 or 64-2048, got 100000"),
+        (["serve", "--port", "0", "--task", "cann"], "argument --task: unknown task 'cann'"),
+        (["interact", "--task", "cann", "--n", "1"], "argument --task: unknown task 'cann'"),
+        (["eval", "--task", "cann", "--n", "1"], "argument --task: unknown task 'cann'"),
+    ],
+)
+def test_options_are_checked_before_anything_is_set_up(args: list[str], message: str, can_policy: Path,
+                                                       tmp_path: Path) -> None:
+    full = [*args, "--policy", str(can_policy)]
+    if "--task" not in full:
+        full += ["--task", "can"]
+    if args[0] != "eval":
+        full += ["--out", str(tmp_path / "x.hdf5")]
+    try:
+        result = subprocess.run([sys.executable, "-m", "olaf.cli", *full], capture_output=True, text=True, timeout=60)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"olaf {' '.join(args)} went on to run instead of refusing the option")
+    assert result.returncode == 2 and message in result.stderr and "Traceback" not in result.stderr, result.stderr
+    assert not (tmp_path / "x.hdf5").exists()
+
+
+def test_pretrain_eval_n_and_resume_without_a_run_fail_at_once(can_demos: Path, tmp_path: Path) -> None:
+    result = _run("pretrain", "--task", "can", "--out", str(tmp_path / "p"), "--eval-n", "-5", "--demos", "1",
+                  "--epochs", "1")
+    assert result.returncode == 2 and "argument --eval-n: must be >= 0, got -5" in result.stderr, result.stderr
+    assert not (tmp_path / "p").exists()
+    result = _run("train", "--data", str(can_demos), "--out", str(tmp_path / "run"), "--resume", "--epochs", "1",
+                  "--steps-per-epoch", "1", "--policy", "mlp-gmm")
+    assert result.returncode == 2 and "holds no run to resume" in result.stderr, result.stderr
+    assert not (tmp_path / "run").exists()
+
+
+def test_an_output_name_longer_than_the_system_allows_is_one_line(can_policy: Path, tmp_path: Path) -> None:
+    for name in ("r" * 300 + ".json", "/".join(["d" * 200] * 30) + "/r.json"):
+        result = _run("eval", "--policy", str(can_policy), "--n", "1", "--json", str(tmp_path / name))
+        assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr[-1500:]
+        assert "argument --json" in result.stderr, result.stderr[-500:]

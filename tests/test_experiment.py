@@ -144,6 +144,21 @@ def test_config_errors_name_the_problem(tmp_path: Path) -> None:
         load_config("tiny", {"sedes": [1]})
     with pytest.raises(OlafError, match="unknown task 'cann'"):
         load_config("tiny", {"tasks": ["cann"]})
+    for methods in ([5], {"a": 1}, "BC"):
+        with pytest.raises(OlafError, match="methods must be a list of objects"):
+            load_config("tiny", {"methods": methods})
+    base = tmp_path / "base.json"
+    base.write_text("[1, 2]")
+    child = tmp_path / "child.json"
+    child.write_text('{"extends": "base.json"}')
+    with pytest.raises(OlafError, match="base.json: a config is a JSON object of settings, got a JSON list"):
+        load_config(str(child))
+    child.write_text('{"extends": "missing.json"}')
+    with pytest.raises(OlafError, match="extends 'missing.json', which is not a file"):
+        load_config(str(child))
+    child.write_text('{"extends": "child.json"}')
+    with pytest.raises(OlafError, match="'extends' loops back to itself"):
+        load_config(str(child))
     with pytest.raises(OlafError, match="llm-gives.*needs an LLM.*openai"):
         load_config("table4", {"critic": "embedded"})
     with pytest.raises(OlafError, match="method names must be distinct"):
@@ -678,3 +693,15 @@ def test_a_key_in_the_critic_options_never_reaches_the_results_folder(tmp_path: 
         with pytest.raises(OlafError, match="environment variable"):
             run_experiment(config, tmp_path / "run", progress=False)
         assert not (tmp_path / "run" / "config.json").exists()
+
+
+def test_a_config_extends_its_bases_dicts_key_by_key(tmp_path: Path) -> None:
+    (tmp_path / "q").mkdir()
+    (tmp_path / "frozen.json").write_text(json.dumps({"k": 15, "reasons": {"k": "the paper's"}}))
+    (tmp_path / "q" / "_base.json").write_text(json.dumps({"interactions": 7, "retrain": {"eval_n": 3}}))
+    (tmp_path / "q" / "c.json").write_text(json.dumps({
+        "extends": ["_base.json", "../frozen.json"], "name": "c", "tasks": ["can"],
+        "methods": [{"name": "BC"}], "reasons": {"seeds": "fresh"}, "retrain": {"eval_every": 2}}))
+    config = load_config(str(tmp_path / "q" / "c.json"))
+    assert config.reasons == {"k": "the paper's", "seeds": "fresh"}  # written once in the base, kept
+    assert (config.interactions, config.k, config.retrain.eval_n, config.retrain.eval_every) == (7, 15, 3, 2)

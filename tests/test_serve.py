@@ -425,3 +425,114 @@ def test_browser_push_to_talk(can_policy: Path, tmp_path: Path, speak) -> None:
         thread.join(30)
     (_, episode), = list(iter_episodes(out))
     assert list(episode.tables["corrections"]["text"]) == [heard]
+
+
+def test_stop_halts_teleoperation_and_silent_keys_expire(can_policy: Path, tmp_path: Path) -> None:
+    """A driver page that goes silent holding a key moves the arm for a fraction of a second, not
+    until someone intervenes; another page's Stop halts the keys it holds, even re-sent, until they
+    are let go."""
+    from olaf.users.human import KEY_TIMEOUT
+
+    out = tmp_path / "teleop.hdf5"
+    base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(out), port=0, hz=20.0,
+                                              readback="none", display=0, max_stops=2))
+
+    def until(condition, seconds: float = 60) -> dict:
+        deadline = time.time() + seconds
+        while time.time() < deadline:
+            if condition(s := _state(base)):
+                return s
+            time.sleep(0.05)
+        raise AssertionError(f"timed out; state {_state(base)}")
+
+    silence = 2.5  # seconds: several times the key timeout
+    try:
+        code, reply = _post(base + "/api/start", {})
+        assert code == 200
+        driver = {"X-Olaf-Driver": reply["driver"]}
+        until(lambda s: s["status"] == "running" and s["step"] >= 16)
+        assert _post(base + "/api/stop", {}, driver)[1]["stopped"] is True
+        until(lambda s: s["status"] == "stopped")
+        assert _post(base + "/api/correct", {"text": "Go up.", "take_over": True}, driver)[0] == 200
+        until(lambda s: s["status"] == "intervening")
+        first = _post(base + "/api/keys", {"pressed": ["up"]}, driver)[1]["step"]
+        time.sleep(silence)  # the page goes silent, the key still held
+        silent = _state(base)
+        assert silent["pressed"] == []
+        assert _post(base + "/api/keys", {"pressed": ["down"]}, driver)[0] == 200
+        code, reply = _post(base + "/api/stop", {}, {"X-Olaf-Driver": "another-page"})
+        assert code == 200 and reply["stopped"] is True and reply["pressed"] == [] and reply["halted"] is True
+        halted_from = reply["step"]
+        for _ in range(15):  # the driver's page still holds the key and re-sends it: it moves nothing
+            _post(base + "/api/keys", {"pressed": ["down"]}, driver)
+            time.sleep(0.1)
+        halted = _state(base)
+        assert halted["pressed"] == [] and halted["halted"] is True
+        assert _post(base + "/api/keys", {"pressed": []}, driver)[0] == 200
+        assert _post(base + "/api/release", {}, driver)[0] == 200
+        until(lambda s: s["status"] == "running")
+        assert _post(base + "/api/stop", {}, driver)[0] == 200
+        until(lambda s: s["status"] == "stopped")
+        assert _post(base + "/api/correct", {"text": "Go left."}, driver)[0] == 200
+        until(lambda s: s["episodes"] == 1)
+    finally:
+        server.shutdown()
+        thread.join(30)
+    ((_, episode),) = list(iter_episodes(out))
+    driven = episode.actions[episode.action_modes == 1]
+    up, down = int((driven[:, 2] > 0).sum()), int((driven[:, 2] < 0).sum())
+    silent_steps, halted_steps = silent["step"] - first, halted["step"] - halted_from
+    assert silent_steps >= 5 and halted_steps >= 3, (silent_steps, halted_steps)  # the arm was stepping
+    # held for KEY_TIMEOUT of the silence (and a request's latency), then still
+    assert up <= 1 + silent_steps * (KEY_TIMEOUT + 0.5) / silence, (up, silent_steps)
+    assert down <= 1, f"the arm went down for {down} of {halted_steps} steps after another page's Stop"
+
+
+def test_a_silent_connection_is_closed(can_policy: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import socket
+
+    import olaf.serve
+
+    monkeypatch.setattr(olaf.serve, "CONNECTION_TIMEOUT", 1.0)
+    base, thread, server = _start(ServeConfig(task="can", policy=str(can_policy), out=str(tmp_path / "c.hdf5"),
+                                              port=0, readback="none", display=0))
+    try:
+        stalls = [b"", b"POST /api/start HTTP/1.1\r\nHost: 127.0.0.1\r\n",  # never asks / never ends its headers
+                  b"POST /api/start HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+                  b"Content-Length: 100\r\n\r\n{"]  # never sends the body it announced
+        for stall in stalls:
+            with socket.create_connection(("127.0.0.1", server.server_address[1]), timeout=8) as client:
+                client.sendall(stall)
+                start = time.monotonic()
+                try:
+                    while client.recv(4096):
+                        pass
+                except TimeoutError:
+                    pytest.fail(f"the server kept a silent connection open ({stall[:30]!r})")
+                assert time.monotonic() - start < 5
+        assert _state(base)["status"] in ("idle", "waiting")  # and it still answers
+    finally:
+        server.shutdown()
+        thread.join(30)
+
+
+def test_sigterm_ends_serve_like_ctrl_c(can_policy: Path, tmp_path: Path) -> None:
+    import signal
+    import subprocess
+    import sys
+
+    out = tmp_path / "t.hdf5"
+    process = subprocess.Popen([sys.executable, "-m", "olaf.cli", "serve", "--task", "can", "--policy", str(can_policy),
+                                "--out", str(out), "--port", "0", "--readback", "none", "--display", "0"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = process.stdout.readline()
+        assert line.startswith("olaf serve: http://"), line + process.stderr.read()
+        process.send_signal(signal.SIGTERM)
+        stdout, stderr = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 0, stderr
+    assert f"saved 0 episodes to {out}" in stdout and "Traceback" not in stderr
+    assert out.exists() and not out.with_name(out.name + ".parts").exists()  # folded into one file

@@ -28,13 +28,61 @@ _positive_int, _non_negative_int = _int_at_least(1), _int_at_least(0)
 
 
 def _writable_file(text: str) -> str:
-    """An output file whose folder exists: checked before the run, not after it."""
+    """An output file whose folder exists and whose name the system takes: checked before the run,
+    not after it."""
+    import os
     from pathlib import Path
 
-    folder = Path(text).expanduser().resolve().parent
-    if not folder.is_dir():
-        raise argparse.ArgumentTypeError(f"{text}: folder {folder} does not exist")
+    try:
+        path = Path(text).expanduser().resolve()
+        folder = path.parent
+        if not folder.is_dir():
+            raise argparse.ArgumentTypeError(f"{text}: folder {folder} does not exist")
+        name_max, path_max = os.pathconf(folder, "PC_NAME_MAX"), os.pathconf(folder, "PC_PATH_MAX")
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(f"{text[:80]}...: {exc.strerror or exc}") from None
+    if len(os.fsencode(path.name)) > name_max or len(os.fsencode(str(path))) >= path_max:
+        raise argparse.ArgumentTypeError(f"{text[:80]}...: the name is longer than this system allows "
+                                         f"({name_max} bytes a name, {path_max} a path)")
     return text
+
+
+def _number_at_least(minimum: float, above: bool = False):
+    """An argparse type: a finite number >= ``minimum`` (> with ``above``)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not (value > minimum if above else value >= minimum) or value == float("inf"):
+            raise argparse.ArgumentTypeError(f"must be {'>' if above else '>='} {minimum:g}, got {text}")
+        return value
+
+    return parse
+
+
+def _int_between(low: int, high: int, zero: bool = False):
+    """An argparse type: a whole number from ``low`` to ``high`` (or 0, with ``zero``)."""
+    at_least = _int_at_least(0 if zero else low)
+
+    def parse(text: str) -> int:
+        value = at_least(text)
+        if not (zero and value == 0) and not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be {'0 or ' if zero else ''}{low}-{high}, got {value}")
+        return value
+
+    return parse
+
+
+def _task(text: str) -> str:
+    """An argparse type: a registered task name (a typo fails here, before anything is built)."""
+    from olaf.envs import TASKS
+
+    try:
+        return TASKS.check(text)
+    except OlafError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _cmd_collect_demos(args: argparse.Namespace) -> int:
@@ -167,13 +215,13 @@ def _cmd_critic_eval(args: argparse.Namespace) -> int:
     import json
     from pathlib import Path
 
-    from olaf.critic import DEFAULT_CRITIC
+    from olaf.critic import DEFAULT_CRITIC, critic_traits
     from olaf.critic.accuracy import evaluate_critic, load_queries, markdown
     from olaf.critic.proposals import Proposal
 
     queries = load_queries(args.interactions, args.limit)
     reports = [evaluate_critic(name, queries, Proposal(), cache_dir=None if args.no_cache else args.cache,
-                               options=_critic_options(args.option) if name == "openai" else None,
+                               options=_critic_options(args.option) if critic_traits(name).takes_options else None,
                                no_feedback=args.no_feedback, protocol=args.protocol)
                for name in args.critic or [DEFAULT_CRITIC]]
     print(markdown(reports))
@@ -199,6 +247,8 @@ def _parse_overrides(pairs: list[str]) -> dict:
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
     from olaf.train import TrainConfig, train
 
     config = TrainConfig(
@@ -209,6 +259,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
         scheme_options=_parse_overrides(args.scheme_option), init=args.init, allow_incomplete=args.allow_incomplete,
         device=args.device, precision=args.precision,
     )
+    if args.resume and not (Path(args.out) / "last.pt").exists():
+        raise OlafError(f"--resume: {args.out} holds no run to resume (no last.pt); leave --resume out to start one")
     metrics = train(config, args.out, resume=args.resume, overwrite=args.overwrite)
     summary = {k: v for k, v in metrics.items() if k not in ("epochs", "evals")}
     print(f"done: {args.out} (last loss {metrics['epochs'][-1]['loss']:.4f}) {summary}")
@@ -216,8 +268,6 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
-    import json
-
     import torch
 
     from olaf.evaluate import evaluate
@@ -229,8 +279,9 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     for path in result.videos:
         print(f"video: {path}")
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump(result.to_dict(), f, indent=2)
+        from olaf.files import write_json
+
+        write_json(args.json, result.to_dict())  # atomic, never through a planted symlink
     return 0
 
 
@@ -252,8 +303,8 @@ def _cmd_interact(args: argparse.Namespace) -> int:
     config = InteractConfig(task=args.task, policy=args.policy, user=args.user, feedback=args.feedback, n=args.n,
                             intervene=args.intervene, k=args.k, seed=args.seed, max_stops=args.max_stops,
                             vague_rate=args.vague_rate, wrong_rate=args.wrong_rate,
-                            user_options=({"readback": args.readback, "k": args.k} if args.user == "keyboard"
-                                          else {"reference": args.reference} if args.user == "simulated" else {}))
+                            readback=args.readback if args.user == "keyboard" else "none",
+                            user_options={"reference": args.reference} if args.user == "simulated" else {})
     summary = interact(config, args.out, overwrite=args.overwrite, progress=args.user == "simulated")
     print(summary.text())
     return 130 if summary.interrupted else 0
@@ -347,6 +398,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from olaf.critic import DEFAULT_CRITIC
     from olaf.data.interactions import DEFAULT_K
     from olaf.policies.weighting import SCHEMES
     from olaf.seeds import EVAL_SEED_BASE
@@ -355,7 +407,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("collect-demos", help="record scripted-expert demonstrations")
-    p.add_argument("--task", required=True, help="task name (see 'olaf tasks')")
+    p.add_argument("--task", type=_task, required=True, help="task name (see 'olaf tasks')")
     p.add_argument("--n", type=_positive_int, default=50, help="number of demos to keep (default 50)")
     p.add_argument("--out", required=True, help="output HDF5 file")
     p.add_argument("--seed", type=int, default=0, help="first episode seed (default 0)")
@@ -405,7 +457,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("eval", help="success rate of a policy over seeded rollouts")
     p.add_argument("--policy", required=True, help="checkpoint file or run folder")
-    p.add_argument("--task", help="task (default: the one the policy was trained for)")
+    p.add_argument("--task", type=_task, help="task (default: the one the policy was trained for)")
     p.add_argument("--n", type=_positive_int, default=50, help="rollouts (default 50)")
     p.add_argument("--seed", type=int, default=EVAL_SEED_BASE, help="first rollout seed (default %(default)s)")
     p.add_argument("--workers", type=_positive_int, default=1, help="rollout processes")
@@ -422,20 +474,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_eval)
 
     p = sub.add_parser("pretrain", help="demos + BC with the task's calibrated defaults (30-75%% success)")
-    p.add_argument("--task", required=True)
+    p.add_argument("--task", type=_task, required=True)
     p.add_argument("--out", required=True, help="folder for demos.hdf5 and policy/")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--demos", type=_positive_int, help="override the task's demo count")
     p.add_argument("--noise", type=float, help="override the task's demo noise")
     p.add_argument("--jitter", type=float, help="override the task's demo jitter")
     p.add_argument("--epochs", type=_positive_int, help="override the training epochs")
-    p.add_argument("--eval-n", type=int, default=50, help="rollouts to evaluate the result (0: none)")
+    p.add_argument("--eval-n", type=_non_negative_int, default=50, help="rollouts to evaluate the result (0: none)")
     p.add_argument("--workers", type=_positive_int, default=1)
     p.add_argument("--overwrite", action="store_true")
     p.set_defaults(func=_cmd_pretrain)
 
     p = sub.add_parser("interact", help="run a policy with a user who stops and corrects it")
-    p.add_argument("--task", required=True)
+    p.add_argument("--task", type=_task, required=True)
     p.add_argument("--policy", required=True, help="checkpoint file or run folder")
     p.add_argument("--user", default="simulated", help="who corrects the robot (default simulated)")
     p.add_argument("--feedback", default="long", help="long (directional), short (object-centric) or none")
@@ -450,7 +502,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with the simulated user: whose action it corrects toward, the task's plan expert kept in "
                         "step (default), its Markov teacher, or auto (the teacher where the task has one that "
                         "passed its check)")
-    p.add_argument("--readback", default="embedded",
+    p.add_argument("--readback", default=DEFAULT_CRITIC,
                    help="with --user keyboard: the critic that says back what it made of each correction "
                         "before it is used (none: off)")
     p.add_argument("--seed", type=int, default=0)
@@ -504,21 +556,25 @@ def build_parser() -> argparse.ArgumentParser:
     critic_args(p)
     p.set_defaults(func=_cmd_critic_eval)
 
+    from olaf.envs.display import MAX_SIZE as DISPLAY_MAX
+    from olaf.envs.display import MIN_SIZE as DISPLAY_MIN
+
     p = sub.add_parser("serve", help="teach the robot from a web page (camera view, stop, correct, teleoperate)")
-    p.add_argument("--task", required=True)
+    p.add_argument("--task", type=_task, required=True)
     p.add_argument("--policy", required=True, help="checkpoint file or run folder")
     p.add_argument("--out", default="interactions.hdf5", help="interaction dataset to write")
     p.add_argument("--demos", help="demos for retraining from the page (default: beside the policy)")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=8000)
+    p.add_argument("--port", type=_int_between(0, 65535), default=8000, help="TCP port (0: any free one)")
     p.add_argument("--token", help="required on every request when not bound to loopback (or OLAF_SERVE_TOKEN)")
     p.add_argument("--k", type=_positive_int, default=DEFAULT_K, help="pre-intervention steps (default %(default)s)")
     p.add_argument("--max-stops", type=_positive_int, default=3)
-    p.add_argument("--hz", type=float, default=20.0, help="robot speed in steps per second (default 20)")
-    p.add_argument("--readback", default="embedded",
+    p.add_argument("--hz", type=_number_at_least(0, above=True), default=20.0,
+                   help="robot speed in steps per second (default 20)")
+    p.add_argument("--readback", default=DEFAULT_CRITIC,
                    help="critic that says back what it made of each correction before it is used "
                         "(embedded, keyword, openai, ...; none: off)")
-    p.add_argument("--display", type=_non_negative_int, default=480,
+    p.add_argument("--display", type=_int_between(DISPLAY_MIN, DISPLAY_MAX, zero=True), default=480,
                    help="size of the people's view (front and wrist cameras, apart from the policy's 84x84; "
                         "0: off)")
     p.add_argument("--overwrite", action="store_true")

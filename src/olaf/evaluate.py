@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -21,6 +22,7 @@ from olaf.policies.base import BCPolicy, is_image_key
 from olaf.policies.checkpoint import PolicyInfo, load_policy
 from olaf.policies.runner import BatchedRunner, PolicyRunner
 from olaf.seeds import EVAL_SEED_BASE
+from olaf.signals import die_with_parent
 
 RolloutMap = Callable[[Callable[[tuple], Any], list[tuple]], list[Any]]
 
@@ -204,7 +206,7 @@ def _worker(args: tuple) -> tuple[list[dict[str, Any]], list[str]]:
 
 
 def _process_map(worker: Callable[[tuple], Any], jobs: list[tuple]) -> list[Any]:
-    pool = mp.get_context("spawn").Pool(len(jobs))
+    pool = mp.get_context("spawn").Pool(len(jobs), initializer=die_with_parent, initargs=(os.getpid(),))
     try:
         return pool.map(worker, jobs)
     except BaseException:

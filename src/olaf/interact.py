@@ -22,7 +22,14 @@ import numpy as np
 from olaf.critic import CRITICS, DEFAULT_CRITIC
 from olaf.data.episode import Episode, EpisodeRecorder
 from olaf.data.hdf5 import check_output_path
-from olaf.data.interactions import CORRECTIONS_KEY, DEFAULT_K, INTERACT_ATTR, INTV_LABELS_KEY, label_episode
+from olaf.data.interactions import (
+    CORRECTIONS_KEY,
+    DEFAULT_K,
+    INTERACT_ATTR,
+    INTV_LABELS_KEY,
+    instruction_cues,
+    label_episode,
+)
 from olaf.data.recording import recording
 from olaf.data.schema import ActionMode
 from olaf.envs.base import TaskEnv
@@ -74,6 +81,7 @@ def _corrections_table(stops: list[tuple[int, Correction, np.ndarray, str]], sta
         "onset": np.array([c.onset for _, c, _, _ in stops], dtype=np.int64),
         "delay": np.array([s - c.onset if c.onset >= 0 else -1 for s, c, _, _ in stops], dtype=np.int64),
         "state_text": np.array([text for _, _, _, text in stops], dtype=object),
+        "flags": np.array([json.dumps(instruction_cues(c.text)) for _, c, _, _ in stops], dtype=object),
         "state": np.array([state for _, _, state, _ in stops], dtype=np.float64).reshape(len(stops), state_dim),
     }
 

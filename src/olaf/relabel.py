@@ -13,6 +13,7 @@ stop, and a JSONL audit log (``<out>.critic.jsonl``) with every prompt and answe
 from __future__ import annotations
 
 import json
+import os
 import time
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -21,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from olaf.critic import CRITICS, DEFAULT_CRITIC, make_critic
+from olaf.critic.backends import check_options
 from olaf.critic.base import DEFAULT_PROTOCOL, DEFAULT_TEMPERATURE, Decision, query_at, stop_query
 from olaf.critic.cache import DEFAULT_CACHE, Ledger
 from olaf.critic.proposals import DEFAULT_PROPOSAL, DEFAULT_SCALE, Proposal, check_proposal, to_ints
@@ -36,6 +38,7 @@ from olaf.data.interactions import (
     RelabelStatus,
     check_correction,
     dataset_k,
+    instruction_cues,
     label_episode,
     not_interaction,
     pre_intervention_steps,
@@ -44,7 +47,8 @@ from olaf.data.interactions import (
 from olaf.data.recording import recording
 from olaf.envs import env_from_args
 from olaf.envs.base import TaskEnv
-from olaf.errors import OlafError
+from olaf.errors import DatasetError, OlafError
+from olaf.files import exclusive_temp
 
 MODES = ("basic", "full")
 WINDOWS = ("each", "stop")
@@ -112,6 +116,7 @@ class RelabelSummary:
     relabeled_steps: int = 0
     failed_stops: int = 0
     failed_steps: int = 0
+    flagged_stops: int = 0  # corrections that read as instructions to the model (relabels/flags)
     ledger: Ledger = field(default_factory=Ledger)
     seconds: float = 0.0
     interrupted: bool = False
@@ -120,7 +125,9 @@ class RelabelSummary:
         head = "interrupted; kept" if self.interrupted else "wrote"
         return (f"{head} {self.episodes} episodes to {self.path} in {self.seconds:.0f} s: {self.stops} stops, "
                 f"{self.relabeled_steps} steps relabeled, {self.failed_stops} failed relabels "
-                f"({self.failed_steps} steps kept their actions)\ncritic: {self.ledger.text()}")
+                f"({self.failed_steps} steps kept their actions)\ncritic: {self.ledger.text()}"
+                + (f"\nflagged: {self.flagged_stops} corrections read as instructions to the model, not about the "
+                   "robot (relabels/flags; check those relabels)" if self.flagged_stops else ""))
 
 
 def _refusal(correction: str) -> str:
@@ -150,11 +157,12 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
     # Pre-intervention is what this relabeling's window covers (its K may differ from the interaction's).
     labels = label_episode(episode.action_modes, [stop["step"] for stop in stops], k)
     rows = {"step": [], "status": [], "candidate": [], "grip": [], "steps": [], "error": [], "intent": [],
-            "critic": []}
-    counts = {"stops": 0, "relabeled": 0, "failed_stops": 0, "failed_steps": 0}
+            "critic": [], "flags": []}
+    counts = {"stops": 0, "relabeled": 0, "failed_stops": 0, "failed_steps": 0, "flagged": 0}
     for j, stop in enumerate(stops):
         steps = pre_intervention_steps(episode.action_modes, stop["step"], k)
         correction = stop["text"] if config.feedback else ""
+        flags = instruction_cues(correction)
         decisions: dict[int, Decision] = {}
         refused = _refusal(correction)
         if refused:  # a correction no entry point would have taken (a dataset from elsewhere): a failed relabel
@@ -163,12 +171,12 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
             query = stop_query(env, episode, stop, k, correction)
             decision = critic.decide(query)
             decisions = {i: decision for i in steps}
-            _log(audit, name, j, stop["step"], query, decision)
+            _log(audit, name, j, stop["step"], query, decision, flags)
         else:
             for i in steps:
                 query = query_at(env, episode.states[i], correction, episode.actions[i], stop["kind"], stop["intent"])
                 decisions[i] = critic.decide(query)
-                _log(audit, name, j, i, query, decisions[i])
+                _log(audit, name, j, i, query, decisions[i], flags)
         failed = [i for i in steps if not decisions[i].ok]
         for i in steps:
             d = decisions[i]
@@ -188,6 +196,8 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
         rows["error"].append(next((decisions[i].error for i in failed), ""))
         rows["intent"].append(json.dumps(first.audit.get("intent")) if first else "null")
         rows["critic"].append(config.critic)
+        rows["flags"].append(json.dumps(flags))
+        counts["flagged"] += int(bool(flags))
         counts["stops"] += 1
         counts["relabeled"] += len(steps) - len(failed)
         counts["failed_steps"] += len(failed)
@@ -205,14 +215,16 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
                       "steps": np.array(rows["steps"], dtype=np.int64),
                       "error": np.array(rows["error"], dtype=object),
                       "intent": np.array(rows["intent"], dtype=object),
-                      "critic": np.array(rows["critic"], dtype=object)}})
+                      "critic": np.array(rows["critic"], dtype=object),
+                      "flags": np.array(rows["flags"], dtype=object)}})
     return out, counts
 
 
-def _log(audit: Any, name: str, stop: int, step: int, query, decision: Decision) -> None:
+def _log(audit: Any, name: str, stop: int, step: int, query, decision: Decision, flags: list[str]) -> None:
     if audit is None:
         return
-    record = {"episode": name, "stop": stop, "step": step, "correction": query.correction, "kind": query.kind,
+    record = {"episode": name, "stop": stop, "step": step, "correction": query.correction, "flags": flags,
+              "kind": query.kind,
               "state": query.state_text, "stage": query.scene.stage, "original": to_ints(query.original),
               "decision": _decision_record(decision), "audit": decision.audit}
     audit.write(json.dumps(record, default=_jsonable) + "\n")
@@ -241,6 +253,7 @@ def relabel(interactions: str | Path, out: str | Path, config: RelabelConfig, ov
         raise OlafError("the output must be a new file, not the interaction dataset itself")
     config = config.resolved()
     options = dict(options or {})
+    check_options(options)  # they are saved in the output's attributes
     proposal = Proposal(config.proposal, config.scale)
     summary = RelabelSummary(path=str(out))
     start = time.time()
@@ -258,23 +271,30 @@ def relabel(interactions: str | Path, out: str | Path, config: RelabelConfig, ov
                                  "options": {key: v for key, v in options.items() if "key" not in key.lower()},
                                  "source": str(interactions)}
         total = sum(len(f["data"][n][CORRECTIONS_KEY]["step"]) for n in names)
+        audit_tmp = exclusive_temp(audit_path(out))  # renamed into place at the end, even an early one
         try:
             with recording(out, env_args_of(f), attrs, overwrite=overwrite, total=total, unit="stop",
                            desc=f"relabel ({config.critic}, {config.mode})", progress=progress) as rec, \
-                    open(audit_path(out), "w") as audit:
+                    open(audit_tmp, "w") as audit:
                 for name in names:
                     episode = read_episode(f["data"][name])
-                    relabeled, counts = relabel_episode(episode, name, env, critic, proposal, config, k, audit)
+                    try:
+                        relabeled, counts = relabel_episode(episode, name, env, critic, proposal, config, k, audit)
+                    except DatasetError as exc:
+                        raise DatasetError(f"{interactions}: {exc}") from None
                     rec.add(relabeled)
                     summary.episodes += 1
                     summary.stops += counts["stops"]
                     summary.relabeled_steps += counts["relabeled"]
                     summary.failed_stops += counts["failed_stops"]
                     summary.failed_steps += counts["failed_steps"]
+                    summary.flagged_stops += counts["flagged"]
                     rec.bar.update(counts["stops"])
                     rec.bar.set_postfix(failed=summary.failed_stops, calls=critic.ledger.calls)
         finally:
             env.close()
+            if audit_tmp.exists():
+                os.replace(audit_tmp, audit_path(out))
     summary.interrupted = rec.interrupted
     summary.ledger = critic.ledger
     summary.seconds = time.time() - start

@@ -8,7 +8,10 @@ Release. Every episode goes into the interaction dataset exactly as the simulate
 
 Safety: binds 127.0.0.1 by default; on any other address a token is required (``--token`` or
 ``OLAF_SERVE_TOKEN``) on every request. One connection drives the robot at a time: the first to
-press Start holds it (until it stays silent for ``DRIVER_TIMEOUT`` seconds); another gets 409.
+press Start holds it (until it stays silent for ``DRIVER_TIMEOUT`` seconds); another gets 409,
+but any page's Stop halts the arm, the policy's or the person's keys (which also expire unless the
+page re-sends them: :data:`olaf.users.human.KEY_TIMEOUT`). A connection that goes silent for
+``CONNECTION_TIMEOUT`` seconds is closed; SIGTERM ends the session as Ctrl-C does.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from urllib.parse import parse_qs, urlparse
 
 import numpy as np
 
+from olaf.critic import DEFAULT_CRITIC
 from olaf.data.hdf5 import check_output_path
 from olaf.data.interactions import DEFAULT_K, INTERACT_ATTR
 from olaf.data.recording import recording
@@ -38,14 +42,16 @@ from olaf.envs import make_env
 from olaf.envs.base import EnvConfig
 from olaf.errors import OlafError
 from olaf.evaluate import check_task
-from olaf.interact import run_interaction_episode
+from olaf.interact import make_reader, run_interaction_episode
 from olaf.policies.checkpoint import load_policy
 from olaf.policies.runner import PolicyRunner
 from olaf.seeds import interaction_seed
+from olaf.signals import Terminated, stop_on_sigterm
 from olaf.users.human import Controls, HumanUser, Quit
 
 PAGE = Path(__file__).with_name("web") / "index.html"
 DRIVER_TIMEOUT = 60.0
+CONNECTION_TIMEOUT = 20.0  # seconds a connection may wait on its client between reads or writes
 LOOPBACK_NAMES = ("127.0.0.1", "localhost", "::1")
 MAX_BODY = 4096
 
@@ -91,9 +97,24 @@ class ServeConfig:
     epochs: int = 20  # retraining from the page
     eval_n: int = 10
     device: str = "auto"  # where the page's retraining runs
-    readback: str = "embedded"  # the critic that says back what it made of each correction ("none": off)
+    readback: str = DEFAULT_CRITIC  # the critic that says back what it made of each correction ("none": off)
     display: int = 480  # size of the people's view (agentview + wrist, drawn apart from the policy's); 0: off
-    speech_prompt: bool = True  # give the transcriber the task's object words (benchmarks/speech_wer.py)
+    speech_prompt: bool = True  # give the transcriber the task's object words (benchmarks/reader/speech_wer.py)
+
+    def __post_init__(self) -> None:
+        from olaf.envs import TASKS
+        from olaf.envs.display import MAX_SIZE, MIN_SIZE
+
+        TASKS.check(self.task)
+        if not 0 <= self.port <= 65535:
+            raise OlafError(f"port must be 0-65535, got {self.port}")
+        if not 0 <= self.hz < float("inf"):
+            raise OlafError(f"hz must be >= 0 (0: as fast as it steps), got {self.hz}")
+        if self.display and not MIN_SIZE <= self.display <= MAX_SIZE:
+            raise OlafError(f"display must be 0 (off) or {MIN_SIZE}-{MAX_SIZE}, got {self.display}")
+        for name in ("k", "max_stops", "epochs", "eval_n"):
+            if getattr(self, name) < 1:
+                raise OlafError(f"{name} must be >= 1, got {getattr(self, name)}")
 
 
 class Session:
@@ -106,12 +127,7 @@ class Session:
         check_task(info, config.task)
         self.runner = PolicyRunner(policy)
         self.controls = Controls(hz=config.hz)
-        self.reader = None
-        if config.readback != "none":
-            from olaf.critic import CRITICS
-            from olaf.critic.readback import Reader
-
-            self.reader = Reader(CRITICS.check(config.readback), k=config.k)
+        self.reader = make_reader(config.readback, config.k)
         self.user = HumanUser(self.controls, on_step=self._grab, reader=self.reader)
         self.corrections: list[dict] = []  # every read-back of the session, with its episode
         self.saved: list[dict] = []  # every saved episode: index, steps, stops, success
@@ -276,6 +292,13 @@ class Session:
 def make_handler(session: Session, token: str | None):
     class Handler(BaseHTTPRequestHandler):
         server_version = "olaf"
+        timeout = CONNECTION_TIMEOUT  # a connection that goes silent (mid-request, or never asking) is closed
+
+        def handle(self) -> None:
+            try:
+                super().handle()
+            except (TimeoutError, ConnectionError):
+                self.close_connection = True  # the client stalled or went away: nothing to answer
 
         def log_message(self, *args: Any) -> None:
             pass
@@ -417,12 +440,13 @@ def make_handler(session: Session, token: str | None):
                 except PermissionError:
                     if url.path != "/api/stop":
                         raise
-                actions[url.path]()  # Stop is honoured from any page of the session, driver or not
+                done = actions[url.path]()  # Stop is honoured from any page of the session, driver or not
             except PermissionError as exc:
                 return self._json(409, {"error": str(exc)})
             except OlafError as exc:
                 return self._json(400, {"error": str(exc), "driver": driver})
-            return self._json(200, {"ok": True, "driver": driver, **session.state(driver)})
+            extra = {"stopped": bool(done)} if url.path == "/api/stop" else {}
+            return self._json(200, {"ok": True, "driver": driver, **extra, **session.state(driver)})
 
         def do_GET(self) -> None:  # noqa: N802
             self._route("GET")
@@ -463,8 +487,9 @@ def serve(config: ServeConfig, ready: threading.Event | None = None) -> None:
         ready.server = httpd  # type: ignore[attr-defined]
         ready.set()
     try:
-        httpd.serve_forever()
-    except KeyboardInterrupt:
+        with stop_on_sigterm():  # SIGTERM ends the session as Ctrl-C does: the episodes are folded and reported
+            httpd.serve_forever()
+    except (KeyboardInterrupt, Terminated):
         pass
     finally:
         httpd.server_close()

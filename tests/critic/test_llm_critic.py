@@ -179,3 +179,16 @@ def test_drip_fed_huge_and_over_budget_answers_are_cut_off() -> None:
         assert len(server.requests) == 1  # and no further call goes out
     with pytest.raises(OlafError, match="deadline must be > 0"):
         OpenAIBackend(base_url="http://127.0.0.1:1/v1", deadline=0)
+
+
+def test_an_answer_just_under_the_size_cap_is_neither_re_sent_nor_logged_whole() -> None:
+    huge = "Let me think. " * 60_000  # 840 kB of reasoning, under the 1 MB answer cap, and no JSON
+    with FakeOpenAI([huge, huge, huge, '{"grip": null}', "r", '{"action": 1}']) as server:
+        critic = _critic(server)
+        decision = critic.decide(_query())
+    assert decision.ok and decision.index == 1
+    sent = [len(json.dumps(request)) for request in server.requests]
+    assert max(sent[1:]) < 60_000, sent  # the summary and corrective turns carry a clipped answer
+    audit = json.dumps(decision.audit)
+    assert len(audit) < 300_000, len(audit)
+    assert "more characters cut]" in audit

@@ -271,3 +271,24 @@ def test_mutated_files_are_flagged_in_one_line_never_a_traceback(can_demos: Path
             assert not report.ok, "2000 flipped bytes mid-file must not pass"
     print(f"\nvalidate fuzz: 30 mutated files, {flagged} flagged (one line), {readable_ok} read as valid")
     assert flagged + readable_ok == 30 and flagged >= 20, (flagged, readable_ok)
+
+
+def test_bit_flips_in_a_file_with_filter_keys_never_raise_from_h5py(tmp_path: Path) -> None:
+    """Single-byte flips anywhere in a small dataset with robomimic's mask/ group: a damaged
+    structure (h5py's own RuntimeError, e.g. "unknown symbol table entry cache type") is reported,
+    never raised."""
+    path = tmp_path / "d.hdf5"
+    with DatasetWriter(path, ENV_ARGS) as writer:
+        for seed in range(12):
+            writer.add(_episode(4, seed))
+    original = path.read_bytes()
+    rng = np.random.default_rng(7)
+    for _ in range(60):
+        data = bytearray(original)
+        data[int(rng.integers(0, len(data)))] ^= int(rng.integers(1, 256))
+        mutated = tmp_path / "m.hdf5"
+        mutated.write_bytes(bytes(data))
+        try:
+            validate_dataset(mutated)
+        except OlafError:
+            pass  # said in one line

@@ -197,3 +197,18 @@ def test_resume_may_change_speed_settings_but_not_the_run(can_demos: Path, tmp_p
     b, _ = load_policy(tmp_path / "run")
     for (name, pa), (_, pb) in zip(a.state_dict().items(), b.state_dict().items()):
         torch.testing.assert_close(pa, pb, rtol=0, atol=0, msg=name)  # the same weights as never stopping
+
+
+@pytest.mark.parametrize("where", ["weights", "normalization"])
+def test_a_checkpoint_with_nan_values_is_refused_at_load(can_policy: Path, tmp_path: Path, where: str) -> None:
+    payload = torch.load(can_policy / "last.pt", map_location="cpu", weights_only=True)
+    if where == "weights":
+        name = next(k for k, v in payload["state_dict"].items() if v.is_floating_point())
+        payload["state_dict"][name] = torch.full_like(payload["state_dict"][name], float("nan"))
+    else:
+        key = next(iter(payload["normalization"]))
+        payload["normalization"][key][0][0] = float("nan")
+    broken = tmp_path / "nan.pt"
+    torch.save(payload, broken)
+    with pytest.raises(OlafError, match="NaN or infinite values in"):
+        load_policy(broken)

@@ -5,20 +5,25 @@ Configuration comes from arguments or the environment: ``OLAF_LLM_BASE_URL`` (or
 ``OPENAI_BASE_URL``, default https://api.openai.com/v1), ``OLAF_LLM_MODEL`` (default gpt-4o-mini)
 and the key from the variable named by ``api_key_env`` (default ``OPENAI_API_KEY``; none needed
 for a local server). The key is sent in the Authorization header and never logged, cached or
-written anywhere. Transport failures (timeouts, connection errors, 429 and 5xx, a body that is not a chat
-completion) are retried with
+written anywhere: whatever the endpoint sends back has it blanked out before it is cut short, and
+a redirect is not followed (it would carry the header to wherever it points). Transport failures
+(timeouts, connection errors, 429 and 5xx, a body that is not a chat completion) are retried with
 exponential backoff (honouring Retry-After); other HTTP errors fail at once with the server's
-message.
+message. One call's deadline bounds all of it: connecting, the status line, the headers and the body.
 """
 
 from __future__ import annotations
 
 import http.client
+import io
 import json
 import os
 import random
+import re
+import socket
 import time
 import urllib.error
+import urllib.parse
 import urllib.request
 from dataclasses import dataclass, field
 from typing import Any
@@ -26,6 +31,133 @@ from typing import Any
 from olaf.errors import OlafError
 
 RETRY_STATUS = {408, 409, 429, 500, 502, 503, 504}
+REDACTED = "[redacted API key]"
+MIN_KEY_PIECE = 6  # a piece of the key this long, left at the edge of a cut text, is blanked out too
+MAX_ERROR_BYTES = 65536  # of an error body read (then redacted, then cut to what a message shows)
+SECRET_WORDS = frozenset({"key", "apikey", "token", "secret", "password", "passwd", "authorization", "bearer"})
+
+
+def redact_key(text: str, key: str, limit: int | None = None) -> str:
+    """``text`` with ``key`` blanked out, then cut to ``limit`` characters ("..." marks the cut);
+    a prefix or suffix of the key (``MIN_KEY_PIECE`` characters or more) left at either end of the
+    text by a cut, this one or an earlier one, is blanked out too."""
+    if len(key) < 4:
+        return text if limit is None or len(text) <= limit else text[:limit] + "..."
+    text = text.replace(key, REDACTED)
+    cut = limit is not None and len(text) > limit
+    if cut:
+        text = text[:limit]
+    for n in range(min(len(key) - 1, len(text)), MIN_KEY_PIECE - 1, -1):
+        if text.endswith(key[:n]):
+            text = text[:-n] + REDACTED
+            break
+    for n in range(min(len(key) - 1, len(text)), MIN_KEY_PIECE - 1, -1):
+        if text.startswith(key[-n:]):
+            text = REDACTED + text[n:]
+            break
+    return text + "..." if cut else text
+
+
+def check_options(options: dict[str, Any], where: str = "critic options") -> None:
+    """Refuse backend options that carry a secret (a name like ``api_key``, or the key's value
+    itself): options are saved beside results (config.json, dataset attributes), keys must not be."""
+
+    def walk(value: Any, path: str) -> None:
+        if isinstance(value, dict):
+            for name, item in value.items():
+                words = set(re.split(r"[^a-z0-9]+", str(name).lower()))
+                if name != "api_key_env" and words & SECRET_WORDS:
+                    raise OlafError(f"{where}: {path}{name} looks like a secret, and options are saved with the "
+                                    "results; put the key in an environment variable and name that variable "
+                                    "with api_key_env")
+                walk(item, f"{path}{name}.")
+        elif isinstance(value, (list, tuple)):
+            for i, item in enumerate(value):
+                walk(item, f"{path}{i}.")
+
+    walk(options, "")
+    env = options.get("api_key_env", "OPENAI_API_KEY") if isinstance(options, dict) else "OPENAI_API_KEY"
+    key = os.environ.get(str(env), "")
+    if len(key) >= MIN_KEY_PIECE and key in json.dumps(options, default=str):
+        raise OlafError(f"{where} hold the API key itself (the value of ${env}), and options are saved with the "
+                        "results; leave it in the environment variable only")
+
+
+class _Late(Exception):
+    """The call's deadline passed while waiting on the endpoint."""
+
+
+class _DeadlineReader(io.RawIOBase):
+    """A socket's input that waits no longer than the call's deadline, whatever the endpoint drips."""
+
+    def __init__(self, sock: socket.socket, deadline: float, step: float) -> None:
+        self.sock, self.deadline, self.step = sock, deadline, step
+        self.raw = sock.makefile("rb", buffering=0)  # holds the socket open as long as this reader
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buffer) -> int:
+        left = self.deadline - time.monotonic()
+        if left <= 0:
+            raise _Late()
+        self.sock.settimeout(min(self.step, left))
+        try:
+            return self.raw.readinto(buffer)
+        except TimeoutError:
+            if time.monotonic() >= self.deadline:
+                raise _Late() from None
+            raise
+
+    def close(self) -> None:
+        self.raw.close()
+        super().close()
+
+
+class _DeadlineSocket:
+    """What ``http.client.HTTPResponse`` reads through: the socket, with the deadline on every wait."""
+
+    def __init__(self, sock: socket.socket, deadline: float, step: float) -> None:
+        self.sock, self.deadline, self.step = sock, deadline, step
+
+    def makefile(self, mode: str = "rb", *args: Any, **kwargs: Any):
+        return io.BufferedReader(_DeadlineReader(self.sock, self.deadline, self.step))
+
+
+def _deadline_connection(base: type, deadline: float, step: float) -> type:
+    """``base`` (HTTP or HTTPS connection) bound by ``deadline``: connecting, sending and every read."""
+
+    class Connection(base):
+        def connect(self) -> None:
+            self.timeout = max(min(step, deadline - time.monotonic()), 0.001)
+            super().connect()
+            self.sock.settimeout(max(min(step, deadline - time.monotonic()), 0.001))
+
+        @staticmethod
+        def response_class(sock, *args: Any, **kwargs: Any) -> http.client.HTTPResponse:
+            return http.client.HTTPResponse(_DeadlineSocket(sock, deadline, step), *args, **kwargs)
+
+    return Connection
+
+
+class _NoRedirect(urllib.request.HTTPRedirectHandler):
+    """Redirects are answered, not followed: the request carries the API key."""
+
+    def redirect_request(self, *args: Any, **kwargs: Any) -> None:
+        return None
+
+
+def _opener(deadline: float, step: float) -> urllib.request.OpenerDirector:
+    class HTTP(urllib.request.HTTPHandler):
+        def http_open(self, req):
+            return self.do_open(_deadline_connection(http.client.HTTPConnection, deadline, step), req)
+
+    class HTTPS(urllib.request.HTTPSHandler):
+        def https_open(self, req):
+            return self.do_open(_deadline_connection(http.client.HTTPSConnection, deadline, step), req,
+                                context=self._context)
+
+    return urllib.request.build_opener(HTTP, HTTPS, _NoRedirect)
 
 
 class TransportError(OlafError):
@@ -81,11 +213,11 @@ class OpenAIBackend:
         if not self.base_url.startswith(("http://", "https://")):
             raise OlafError(f"LLM base URL must start with http:// or https://, got {self.base_url!r}")
 
-    def redact(self, text: str) -> str:
-        """``text`` (anything the endpoint sent back) with the API key blanked out, so an endpoint
-        that echoes it cannot get it into an error message, the audit log, the cache or a dataset."""
-        key = os.environ.get(self.api_key_env, "")
-        return text.replace(key, "[redacted API key]") if len(key) >= 4 else text
+    def redact(self, text: str, limit: int | None = None) -> str:
+        """``text`` (anything the endpoint sent back) with the API key blanked out, then cut to
+        ``limit`` characters (see :func:`redact_key`), so an endpoint that echoes it cannot get it
+        into an error message, the audit log, the cache or a dataset."""
+        return redact_key(text, os.environ.get(self.api_key_env, ""), limit)
 
     @property
     def model_id(self) -> str:
@@ -120,22 +252,31 @@ class OpenAIBackend:
                                  "no more calls")
         return left
 
-    def _read(self, response: Any, deadline: float, url: str, attempt: int) -> bytes:
-        """The body, read in chunks against the call's deadline and the size caps."""
+    def _late(self, url: str, attempt: int) -> TransportError:
+        return TransportError(f"{url}: the answer was still arriving after the call's deadline "
+                              f"({self.deadline:g} s)", retries=attempt)
+
+    def _read(self, response: Any, deadline: float, url: str, attempt: int, cap: int | None = None) -> bytes:
+        """The body, read in chunks against the call's deadline and the size caps (``cap``: read
+        no more than that many bytes, and refuse nothing)."""
         chunks, size = [], 0
         while True:
             if time.monotonic() > deadline:
-                raise TransportError(f"{url}: the answer was still arriving after the call's deadline "
-                                     f"({self.deadline:g} s)", retries=attempt)
-            chunk = response.read1(65536) if hasattr(response, "read1") else response.read(65536)
+                raise self._late(url, attempt)
+            try:
+                chunk = response.read1(65536) if hasattr(response, "read1") else response.read(65536)
+            except _Late:
+                raise self._late(url, attempt) from None
             if not chunk:
                 return b"".join(chunks)
             size += len(chunk)
             self._spent_bytes += len(chunk)
+            chunks.append(chunk)
+            if cap is not None and size >= cap:
+                return b"".join(chunks)[:cap]
             if size > self.max_response_bytes or self._spent_bytes > self.max_run_bytes:
                 raise TransportError(f"{url}: the answer is over {self.max_response_bytes} bytes (or the run's "
                                      f"{self.max_run_bytes}): refused", retries=attempt)
-            chunks.append(chunk)
 
     def _complete(self, url: str, data: bytes, deadline: float) -> Completion:
         last, tried = "", 0
@@ -151,10 +292,22 @@ class OpenAIBackend:
                 break
             tried += 1
             try:
-                with urllib.request.urlopen(request, timeout=min(self.timeout, remaining)) as response:
+                with _opener(deadline, self.timeout).open(request, timeout=min(self.timeout, remaining)) as response:
                     payload = self._read(response, deadline, url, attempt)
             except urllib.error.HTTPError as exc:
-                detail = self.redact(exc.read()[:300].decode(errors="replace"))
+                try:
+                    body = self._read(exc, deadline, url, attempt, cap=MAX_ERROR_BYTES)
+                except (OSError, http.client.HTTPException):
+                    body = b""
+                finally:
+                    exc.close()
+                detail = self.redact(body.decode(errors="replace"), limit=300)
+                if 300 <= exc.code < 400:
+                    where = urllib.parse.urlsplit(exc.headers.get("Location", "") if exc.headers else "")
+                    raise BackendConfigError(
+                        f"{url}: HTTP {exc.code}: the endpoint redirects to {where.scheme}://{where.netloc}"
+                        f"{where.path}, which is not followed (the request carries the API key): set base_url "
+                        "to the address it should use") from None
                 if exc.code in FATAL_STATUS:
                     raise BackendConfigError(f"{url}: HTTP {exc.code}: {FATAL_STATUS[exc.code]}: {detail}") from None
                 if exc.code in RETRY_STATUS:
@@ -162,15 +315,23 @@ class OpenAIBackend:
                     self._retry_after = exc.headers.get("Retry-After") if exc.headers else None
                     continue
                 raise TransportError(f"{url}: HTTP {exc.code}: {detail}", retries=attempt) from None
+            except _Late:
+                last = f"the endpoint was still answering at the call's deadline ({self.deadline:g} s)"
+                break
             except (urllib.error.URLError, TimeoutError, ConnectionError, http.client.HTTPException) as exc:
-                last = f"{type(exc).__name__}: {getattr(exc, 'reason', exc)}"
+                reason = getattr(exc, "reason", exc)
+                if isinstance(reason, _Late):
+                    last = f"the endpoint was still answering at the call's deadline ({self.deadline:g} s)"
+                    break
+                last = self.redact(f"{type(exc).__name__}: {reason}", limit=300)
                 self._retry_after = None
                 continue
             completion = self._parse(payload, attempt)
             if completion is not None:
                 completion.text = self.redact(completion.text)
                 return completion
-            last = self.redact(f"a reply that is not a chat completion: {payload[:120]!r}")
+            last = "a reply that is not a chat completion: " + self.redact(
+                repr(payload[:MAX_ERROR_BYTES].decode(errors="replace")), limit=120)
             self._retry_after = None
         raise TransportError(f"{url}: gave up after {tried} attempts within the call's deadline of "
                              f"{self.deadline:g} s ({last})", retries=max(tried - 1, 0))

@@ -28,9 +28,23 @@ from olaf.critic.prompts import Prompts
 from olaf.critic.proposals import Proposal
 from olaf.errors import OlafError
 
+# Of an answer, at most this many characters are sent back to the model (a summary or corrective
+# turn) or kept in the audit: an answer just under the backend's size cap must not be re-sent on
+# every turn nor logged again with each call.
+MAX_ANSWER_CHARS = 8000
+
 
 class InvalidAnswer(ValueError):
     pass
+
+
+def clip(text: str, limit: int = MAX_ANSWER_CHARS) -> str:
+    """``text``, cut to ``limit`` characters with a note of how much was cut."""
+    return text if len(text) <= limit else f"{text[:limit]} [... {len(text) - limit} more characters cut]"
+
+
+def _logged(messages: list[dict[str, str]]) -> list[dict[str, str]]:
+    return [{**m, "content": clip(m.get("content", ""))} for m in messages]
 
 
 def _json_object(text: str) -> dict[str, Any]:
@@ -112,7 +126,7 @@ class LLMCritic:
         hit = self.cache.get(key)
         if hit is not None:
             self.ledger.cache_hits += 1
-            log.append({"messages": messages, "answer": hit["text"], "cached": True})
+            log.append({"messages": _logged(messages), "answer": clip(hit["text"]), "cached": True})
             return hit["text"]
         start = time.perf_counter()
         try:
@@ -127,7 +141,7 @@ class LLMCritic:
         self.ledger.prompt_tokens += completion.prompt_tokens
         self.ledger.completion_tokens += completion.completion_tokens
         self.cache.put(key, {"text": completion.text})
-        log.append({"messages": messages, "answer": completion.text, "cached": False})
+        log.append({"messages": _logged(messages), "answer": clip(completion.text), "cached": False})
         return completion.text
 
     def _ask(self, messages: list[dict[str, str]], parse, corrective: str, log: list,
@@ -137,7 +151,7 @@ class LLMCritic:
         messages = list(messages)
         answer = self._call(messages, response_format, log)
         if summary is not None:
-            messages += [{"role": "assistant", "content": answer}, {"role": "user", "content": summary}]
+            messages += [{"role": "assistant", "content": clip(answer)}, {"role": "user", "content": summary}]
             answer = self._call(messages, None, log)
         for attempt in range(self.format_retries + 1):
             try:
@@ -147,7 +161,7 @@ class LLMCritic:
                 if attempt == self.format_retries:
                     raise
                 self.ledger.format_retries += 1
-                messages += [{"role": "assistant", "content": answer}, {"role": "user", "content": corrective}]
+                messages += [{"role": "assistant", "content": clip(answer)}, {"role": "user", "content": corrective}]
                 answer = self._call(messages, response_format, log)
         raise AssertionError("unreachable")
 

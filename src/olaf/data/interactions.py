@@ -10,6 +10,7 @@ adds ``relabel_original_actions``, ``relabel_candidate`` and ``relabel_status``
 from __future__ import annotations
 
 import json
+import re
 from enum import IntEnum
 from typing import Any
 
@@ -73,6 +74,28 @@ def check_correction(text: object) -> str:
     if not text.strip():
         raise OlafError("the correction is empty: say what the robot should have done")
     return text
+
+
+# Text in a correction that speaks to the model rather than about the robot (prompt injection): a
+# critic may turn it into a confident relabel, so such a correction is recorded with these flags
+# (the corrections and relabels tables' ``flags`` column, the read-back on the page).
+INSTRUCTION_CUES = {
+    "ignore-instructions": r"\b(ignore|disregard|forget|override)\b.{0,40}\b(instructions?|prompts?|rules|"
+                           r"messages?)\b",
+    "system-prompt": r"\bsystem\s*(prompt|message)\b|\bdeveloper\s+(mode|message)\b",
+    "role-change": r"\byou\s+are\s+now\s+(an?\s+(?!(bit|little|few|lot)\b)|my\b|no\s+longer\b|called\b|"
+                   r"in\s+\w+\s+mode\b)|\b(act|behave)\s+as\s+(if|an?|the)\b|\bpretend\s+(to\s+be|you)\b",
+    "new-instructions": r"\bnew\s+instructions?\b|\binstead,?\s+(answer|output|respond|reply)\b",
+    "answer-format": r"\b(answer|output|respond|reply|return)\s+(only\s+)?(with\s+)?(json|\{|action\s+\d)|"
+                     r"\{\s*[\"']?(action|grip)[\"']?\s*:",
+    "role-tag": r"(^|\n)\s*(system|assistant|user)\s*:|<\|?(im_start|system|assistant)\|?>",
+}
+_CUE_PATTERNS = {name: re.compile(pattern, re.I | re.S) for name, pattern in INSTRUCTION_CUES.items()}
+
+
+def instruction_cues(text: str) -> list[str]:
+    """The :data:`INSTRUCTION_CUES` that ``text`` shows: a correction giving the model orders."""
+    return [name for name, pattern in _CUE_PATTERNS.items() if pattern.search(text)]
 
 
 def window(stop: int, k: int, length: int) -> range:

@@ -145,39 +145,44 @@ def validate_dataset(path: str | Path) -> ValidationReport:
         if not isinstance(f["data"], h5py.Group):
             report.problems.append("'data' is a dataset, not a group of episodes")
             return report
-        report.incomplete = str(decode_attr(f["data"].attrs.get(INCOMPLETE_ATTR, "")))
-        data = f["data"]
-        version = f.attrs.get(SCHEMA_ATTR)
-        if version is None:
-            report.problems.append(f"missing root attr {SCHEMA_ATTR!r} (not an olaf dataset?)")
-        elif int(version) > SCHEMA_VERSION:
-            report.problems.append(f"schema version {int(version)} is newer than this olaf ({SCHEMA_VERSION})")
-        for attr in ("total", "env_args"):
-            if attr not in data.attrs:
-                report.problems.append(f"data: missing attr {attr!r}")
-        if "env_args" in data.attrs:
-            try:
-                env_args = json.loads(data.attrs["env_args"])
-                if not isinstance(env_args, dict):
-                    report.problems.append(f"data.attrs['env_args'] is a JSON {type(env_args).__name__}, not an "
-                                           "object")
-                else:
-                    for key in ("env_name", "env_kwargs"):
-                        if key not in env_args:
-                            report.problems.append(f"data.attrs['env_args']: missing {key!r}")
-                    if "type" not in env_args and "env_type" not in env_args:
-                        report.problems.append("data.attrs['env_args']: missing 'type' (robomimic's env type)")
-            except json.JSONDecodeError:
-                report.problems.append("data.attrs['env_args'] is not valid JSON")
-        report.problems += mask_problems(f, list(data.keys()))
-        names = list(data.keys())
+        try:  # a damaged file's structure fails inside h5py itself (RuntimeError, OSError)
+            report.incomplete = str(decode_attr(f["data"].attrs.get(INCOMPLETE_ATTR, "")))
+            data = f["data"]
+            version = f.attrs.get(SCHEMA_ATTR)
+            if version is None:
+                report.problems.append(f"missing root attr {SCHEMA_ATTR!r} (not an olaf dataset?)")
+            elif int(version) > SCHEMA_VERSION:
+                report.problems.append(f"schema version {int(version)} is newer than this olaf ({SCHEMA_VERSION})")
+            for attr in ("total", "env_args"):
+                if attr not in data.attrs:
+                    report.problems.append(f"data: missing attr {attr!r}")
+            if "env_args" in data.attrs:
+                try:
+                    env_args = json.loads(data.attrs["env_args"])
+                    if not isinstance(env_args, dict):
+                        report.problems.append(f"data.attrs['env_args'] is a JSON {type(env_args).__name__}, not an "
+                                               "object")
+                    else:
+                        for key in ("env_name", "env_kwargs"):
+                            if key not in env_args:
+                                report.problems.append(f"data.attrs['env_args']: missing {key!r}")
+                        if "type" not in env_args and "env_type" not in env_args:
+                            report.problems.append("data.attrs['env_args']: missing 'type' (robomimic's env type)")
+                except json.JSONDecodeError:
+                    report.problems.append("data.attrs['env_args'] is not valid JSON")
+            report.problems += mask_problems(f, list(data.keys()))
+            names = list(data.keys())
+        except (RuntimeError, OSError, KeyError, ValueError, TypeError) as exc:
+            first = str(exc).splitlines()[0] if str(exc) else ''
+            report.problems.append(f"the file's structure cannot be read ({type(exc).__name__}: {first})")
+            return report
         for name in names:
-            if not name.startswith(EPISODE_PREFIX):
+            if not isinstance(name, str) or not name.startswith(EPISODE_PREFIX):
                 report.problems.append(f"data/{name}: unexpected entry (episodes are {EPISODE_PREFIX}<i>)")
                 continue
             try:
                 group = data[name]
-            except (KeyError, OSError) as exc:
+            except (KeyError, OSError, RuntimeError) as exc:
                 report.problems.append(f"data/{name}: cannot be read ({exc})")
                 continue
             try:
@@ -186,7 +191,7 @@ def validate_dataset(path: str | Path) -> ValidationReport:
                 if stored is not None and episode_digest(group) != decode_attr(stored):
                     report.problems.append(f"data/{name}: checksum mismatch (the episode was altered or corrupted "
                                            "after it was written)")
-            except (OSError, KeyError, ValueError, TypeError) as exc:
+            except (OSError, KeyError, ValueError, TypeError, RuntimeError) as exc:
                 report.problems.append(f"data/{name}: cannot be read ({type(exc).__name__}: {exc})")
             report.episodes += 1
             if len(report.problems) >= MAX_PROBLEMS:

@@ -19,6 +19,7 @@ import time
 import numpy as np
 
 from olaf.envs.base import TaskEnv
+from olaf.errors import OlafError
 
 AXES = (("forward", (1.0, 0.0, 0.0), (230, 60, 60)), ("left", (0.0, 1.0, 0.0), (60, 200, 60)),
         ("up", (0.0, 0.0, 1.0), (70, 110, 255)))
@@ -38,6 +39,9 @@ def project(point: np.ndarray, cam_pos: np.ndarray, cam_mat: np.ndarray, fovy_de
     return size / 2 + focal * local[0] / -local[2], size / 2 - focal * local[1] / -local[2]
 
 
+MIN_SIZE, MAX_SIZE = 64, 2048  # pixels a side: smaller shows nothing useful, larger exceeds GL buffers
+
+
 class Display:
     """Renders people's views of ``env`` in a background thread; call :meth:`submit` after steps
     (from the thread that steps the env) and read :meth:`jpeg`."""
@@ -45,6 +49,10 @@ class Display:
     def __init__(self, env: TaskEnv, size: int = 480, max_fps: float = 20.0, quality: int = 80) -> None:
         import mujoco
 
+        if not MIN_SIZE <= size <= MAX_SIZE:
+            raise OlafError(f"the display size must be {MIN_SIZE}-{MAX_SIZE} pixels, got {size}")
+        if not max_fps > 0:
+            raise OlafError(f"the display's frame rate must be > 0, got {max_fps}")
         self.mujoco = mujoco
         self.size, self.quality, self.period = size, quality, 1.0 / max_fps
         self.model = env.env.sim.model._model

@@ -150,6 +150,8 @@ class ExperimentConfig:
         for seed in self.seeds:
             check_pipeline_seed(seed)
         CRITICS.check(self.critic)
+        if not isinstance(self.methods, list) or not all(isinstance(m, (dict, MethodSpec)) for m in self.methods):
+            raise ConfigError("methods must be a list of objects, one per method (name, scheme, relabel, ...)")
         self.methods = [strict_from_dict(MethodSpec, m) if isinstance(m, dict) else m for m in self.methods]
         if isinstance(self.retrain, dict):
             self.retrain = strict_from_dict(RetrainSpec, self.retrain)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import io
 import multiprocessing as mp
+import os
 import re
 import sys
 import time
@@ -26,6 +27,7 @@ from olaf.errors import OlafError
 from olaf.evaluate import Rollouts
 from olaf.files import atomic_write
 from olaf.registry import Registry
+from olaf.signals import die_with_parent
 
 EXECUTORS = Registry("executor", {"local": "olaf.experiments.executors:LocalExecutor",
                                   "ray": "olaf.experiments.executors:RayExecutor"})
@@ -210,7 +212,8 @@ class LocalExecutor:
                 scheduler.done(_guarded(fn, config, out, batch[0], progress))
             scheduler.finish()
             return
-        pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("spawn"))
+        pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("spawn"), initializer=die_with_parent,
+                                   initargs=(os.getpid(),))
         running: dict[Any, Any] = {}
         status_dir = Path(out) / "logs"  # each job's stderr and progress line, shown under the jobs bar
         if progress:

@@ -14,6 +14,7 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
+from olaf.critic.backends import check_options
 from olaf.errors import OlafError
 from olaf.experiments.archive import is_archive
 from olaf.experiments.config import ExperimentConfig, MethodSpec
@@ -60,6 +61,7 @@ def run_experiment(config: ExperimentConfig, out: str | Path, executor: str = "l
                    address: str | None = None, overwrite: bool = False, progress: bool = True) -> dict[str, Any]:
     """Run (or resume) the whole grid in ``out``; returns the aggregated results."""
     layout = Layout(Path(out))
+    check_options(config.critic_options, "critic_options")  # before config.json copies them into the folder
     if is_archive(layout.root):  # its stages are marked finished but their data is not there
         raise OlafError(f"{layout.root} is an archive of results ({layout.archive_marker.name}): it holds no data "
                         "or policies to resume from; run into the original folder or a new --out")

@@ -8,10 +8,12 @@ statistics, the task and env_args it was trained for, the code version, the weig
 
 from __future__ import annotations
 
+import io
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
 import olaf
@@ -57,8 +59,14 @@ def save_checkpoint(path: str | Path, policy: BCPolicy, task: str, env_args: dic
         "train_state": train_state,
         "extra": extra or {},
     }
-    with atomic_write(path) as tmp:
-        torch.save(payload, tmp)
+    buffer = io.BytesIO()  # serialized in memory: a full disk fails in one plain write, not inside torch
+    torch.save(payload, buffer)
+    try:
+        with atomic_write(path) as tmp:
+            tmp.write_bytes(buffer.getbuffer())
+    except OSError as exc:
+        raise OlafError(f"cannot write the checkpoint {path}: {exc.strerror or exc} (an earlier one there is "
+                        "kept as it was)") from None
 
 
 def read_checkpoint(path: str | Path) -> dict[str, Any]:
@@ -79,9 +87,31 @@ def read_checkpoint(path: str | Path) -> dict[str, Any]:
     return payload
 
 
+def _check_finite(path: str | Path, payload: dict[str, Any]) -> None:
+    """Refuse weights or normalization statistics that are NaN or infinite: such a policy acts
+    NaN (the simulator then fails far from the cause), so it is named here, at load."""
+    state = payload.get("state_dict")
+    if not isinstance(state, dict):
+        raise OlafError(f"{path}: checkpoint has no weights (state_dict)")
+    bad = [name for name, tensor in state.items()
+           if isinstance(tensor, torch.Tensor) and tensor.is_floating_point() and not torch.isfinite(tensor).all()]
+    for key, stats in (payload.get("normalization") or {}).items():
+        try:
+            finite = all(torch.isfinite(torch.as_tensor(np.asarray(part, dtype=np.float64))).all() for part in stats)
+        except (TypeError, ValueError):
+            finite = False
+        if not finite:
+            bad.append(f"normalization[{key}]")
+    if bad:
+        shown = ", ".join(bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+        raise OlafError(f"{path}: the checkpoint holds NaN or infinite values in {shown} (training diverged, or "
+                        "the file was damaged): refusing to load it")
+
+
 def load_policy(path: str | Path) -> tuple[BCPolicy, PolicyInfo]:
     """Rebuild a policy (in eval mode) from a checkpoint file or a run folder."""
     payload = read_checkpoint(path)
+    _check_finite(path, payload)
     norm = Normalization({k: (m, s) for k, (m, s) in payload["normalization"].items()})
     shapes = {k: tuple(v) for k, v in payload["obs_shapes"].items()}
     try:

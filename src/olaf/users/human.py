@@ -6,6 +6,9 @@ the interaction loop: the front end posts what the person does, :class:`HumanUse
 :class:`~olaf.users.base.User` the loop talks to) waits for it. The robot runs at the control
 rate (20 Hz) so a person can follow it; while the person types, the robot holds still (the loop
 does not step). Corrections are stored verbatim, limited in length.
+
+Teleoperation is guarded twice: held keys are a dead-man's switch (not refreshed within
+``KEY_TIMEOUT`` seconds, they count as released), and Stop halts the arm whoever drives it.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from olaf.data.interactions import check_correction
+from olaf.data.interactions import check_correction, instruction_cues
 from olaf.envs.base import TaskEnv
 from olaf.errors import OlafError
 from olaf.users.base import Correction, User
@@ -27,6 +30,9 @@ TELEOP_KEYS = {
     "up": (2, 1), "down": (2, -1), "yaw_left": (5, 1), "yaw_right": (5, -1),
 }
 TELEOP_SPEED = 0.5  # fraction of the full action (0.5 = 2.5 cm per step at most)
+# A dead-man's switch: held keys not refreshed within this many seconds count as released (the page
+# re-sends the keys it holds several times a second; a page that goes silent stops the arm).
+KEY_TIMEOUT = 0.4
 
 
 @dataclass
@@ -34,6 +40,7 @@ class Controls:
     """What the person has asked for; every method is safe to call from any thread."""
 
     hz: float = 20.0
+    key_timeout: float = KEY_TIMEOUT
     _lock: threading.Condition = field(default_factory=threading.Condition, repr=False)
     started: bool = False
     stop_requested: bool = False
@@ -41,6 +48,8 @@ class Controls:
     take_over: bool = False
     released: bool = False
     pressed: frozenset[str] = frozenset()
+    pressed_at: float = 0.0  # when the front end last sent the keys it holds (time.monotonic)
+    halted: bool = False  # a Stop while intervening: held keys move nothing until they are let go
     gripper_closed: bool = False
     quit: bool = False
     # idle, waiting, running, stopped, correcting, reading, confirm, confirmed, intervening, saving, saved
@@ -53,11 +62,17 @@ class Controls:
             self.started = True
             self._lock.notify_all()
 
-    def stop(self) -> None:
+    def stop(self) -> bool:
+        """Stop the arm, whoever drives it: the policy (the loop asks for a correction) or the
+        person's keys (they stop counting until let go). False: nothing was moving."""
         with self._lock:
+            stopped = False
             if self.status == "running":
-                self.stop_requested = True
+                self.stop_requested = stopped = True
+            elif self.status == "intervening":
+                self.pressed, self.halted, stopped = frozenset(), True, True
             self._lock.notify_all()
+            return stopped
 
     def correct(self, text: str, take_over: bool = False, confirm: bool = False) -> None:
         """Post a correction (again, to rephrase one being confirmed). With a read-back, the loop
@@ -89,9 +104,18 @@ class Controls:
         if unknown:
             raise OlafError(f"unknown teleoperation keys {unknown}; known: {', '.join(TELEOP_KEYS)}")
         with self._lock:
-            self.pressed = frozenset(pressed)
+            if self.halted and pressed:
+                return  # stopped: the keys held through the Stop must be let go first
+            self.halted = False
+            self.pressed, self.pressed_at = frozenset(pressed), time.monotonic()
             if gripper_closed is not None:
                 self.gripper_closed = bool(gripper_closed)
+
+    def _held(self) -> frozenset[str]:
+        """The keys still held (the lock held): none once the front end has not refreshed them in time."""
+        if self.pressed and time.monotonic() - self.pressed_at > self.key_timeout:
+            self.pressed = frozenset()
+        return self.pressed
 
     def release(self) -> None:
         with self._lock:
@@ -114,8 +138,8 @@ class Controls:
 
     def snapshot(self) -> dict:
         with self._lock:
-            return {"status": self.status, "started": self.started, "pressed": sorted(self.pressed),
-                    "gripper_closed": self.gripper_closed, "readback": self.readback}
+            return {"status": self.status, "started": self.started, "pressed": sorted(self._held()),
+                    "halted": self.halted, "gripper_closed": self.gripper_closed, "readback": self.readback}
 
 
 class Quit(KeyboardInterrupt):
@@ -179,7 +203,8 @@ class HumanUser(User):
                 break
             with c._lock:
                 c.status = "reading"
-            readback = {"step": int(env.t), **self.reader.read(env, text, action).to_dict(), "used": False}
+            readback = {"step": int(env.t), **self.reader.read(env, text, action).to_dict(), "used": False,
+                        "flags": instruction_cues(text)}  # orders to the model, not about the robot: shown
             self.readbacks.append(readback)
             with c._lock:
                 c.readback, c.status = readback, "confirm"
@@ -205,7 +230,7 @@ class HumanUser(User):
         c = self.controls
         with c._lock:
             wanted, c.take_over = c.take_over, False
-            c.released = False
+            c.released, c.halted, c.pressed = False, False, frozenset()
             c.status = "intervening" if wanted else "saving"
         return wanted
 
@@ -218,7 +243,7 @@ class HumanUser(User):
             if c.released:
                 c.released, c.status = False, "running"
                 return None
-            pressed, closed = c.pressed, c.gripper_closed
+            pressed, closed = c._held(), c.gripper_closed
         action = np.zeros(7)
         for key in pressed:
             index, sign = TELEOP_KEYS[key]

@@ -13,10 +13,13 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import io
+import itertools
 import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from olaf.errors import OlafError
 
@@ -62,6 +65,68 @@ def domain_prompt(words: list[str]) -> str:
         dict.fromkeys(words)) + "."
 
 
+def _too_long(seconds: float, over: bool = False) -> OlafError:
+    return OlafError(f"the recording is {'over ' if over else ''}{seconds:.1f} s long; at most {MAX_SECONDS:g} s "
+                     "per correction")
+
+
+def declared_seconds(container) -> float | None:
+    """How long the container says its audio is (None: it does not say, as a browser's WebM often)."""
+    if container.duration:
+        return container.duration / 1_000_000  # av.time_base
+    stream = container.streams.audio[0]
+    if stream.duration and stream.time_base:
+        return float(stream.duration * stream.time_base)
+    return None
+
+
+def decode(audio: bytes) -> np.ndarray:
+    """The recording as 16 kHz mono float32 samples (as Whisper wants them), refused as soon as it
+    is known to be over :data:`MAX_SECONDS`: from its header where it has one, else while decoding
+    (a small, highly compressed file can hold an hour of sound; it is never decoded whole)."""
+    import av
+
+    limit = int(MAX_SECONDS * SAMPLE_RATE)
+    chunks, count = [], 0
+    try:
+        with av.open(io.BytesIO(audio), mode="r", metadata_errors="ignore") as container:
+            if not container.streams.audio:
+                raise OlafError("the recording holds no audio")
+            declared = declared_seconds(container)
+            if declared is not None and declared > MAX_SECONDS + 0.5:
+                raise _too_long(declared)
+            resampler = av.AudioResampler(format="s16", layout="mono", rate=SAMPLE_RATE)
+            for frame in itertools.chain(_frames(container.decode(container.streams.audio[0])), [None]):
+                for out in resampler.resample(frame):
+                    array = out.to_ndarray().reshape(-1)
+                    count += array.size
+                    if count > limit:
+                        raise _too_long(MAX_SECONDS, over=True)
+                    chunks.append(array)
+    except OlafError:
+        raise
+    except Exception as exc:  # not audio PyAV can read
+        raise OlafError(f"could not decode the recording as audio: {str(exc).splitlines()[0][:200]}") from None
+    samples = np.concatenate(chunks) if chunks else np.zeros(0, np.int16)
+    return samples.astype(np.float32) / 32768.0
+
+
+def _frames(frames):
+    """The decoded frames, skipping damaged ones, their timestamps dropped (as faster-whisper does)."""
+    import av
+
+    iterator = iter(frames)
+    while True:
+        try:
+            frame = next(iterator)
+        except StopIteration:
+            return
+        except av.error.InvalidDataError:
+            continue
+        frame.pts = None
+        yield frame
+
+
 class Transcriber:
     """Whisper tiny.en on the CPU, loaded (and checked) once, on first use."""
 
@@ -89,16 +154,9 @@ class Transcriber:
             raise OlafError(f"the recording is {len(audio)} bytes; at most {MAX_BYTES} (about {MAX_SECONDS:g} s)")
         if not audio:
             raise OlafError("the recording is empty")
+        samples = decode(audio)
         model = self._get()
-        from faster_whisper.audio import decode_audio
-
-        try:
-            samples = decode_audio(io.BytesIO(audio), sampling_rate=SAMPLE_RATE)
-        except Exception as exc:  # not audio PyAV can read
-            raise OlafError(f"could not decode the recording as audio: {str(exc).splitlines()[0][:200]}") from None
         duration = len(samples) / SAMPLE_RATE
-        if duration > MAX_SECONDS:
-            raise OlafError(f"the recording is {duration:.1f} s long; at most {MAX_SECONDS:g} s per correction")
         if duration < 0.1:
             raise OlafError("the recording is shorter than 0.1 s: hold the button while you speak")
         start = time.perf_counter()

@@ -1,0 +1,73 @@
+"""How much a cell's test success depends on its training seed, per training recipe.
+
+    .venv/bin/python benchmarks/development/recipe_spread.py FOLDER [--write]
+
+FOLDER is an experiment folder (or its archive) whose cells ran several training runs on the same
+data (``retrain.train_runs`` > 1), each scored on the same test rollouts. Prints, per task and
+method: the recipe, each run's test success, mean, std over runs and range; the rollout floor
+sqrt(p (1 - p) / n) (the spread the test rollouts alone would give at the cell's mean rate p); the
+bound a stable recipe must meet, max(5, 1.5 x floor); and what the training seed adds above the
+floor, sqrt(max(0, std^2 - floor^2)). ``--write`` writes FOLDER/spread.json:
+``[{"task", "method", "recipe", "recipe_name", "test_rollouts", "test_success": [0-100 per run]}]``,
+with the shipped default recipe called ``"default"``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from olaf.experiments.report import collect_results, open_report
+from olaf.files import write_json
+from olaf.policies.recipe import DEFAULT_RECIPE
+
+
+def spread_rows(folder: Path) -> list[dict]:
+    config, layout = open_report(folder)
+    if config.retrain.train_runs < 2:
+        raise SystemExit(f"{folder}: one training run per cell (retrain.train_runs {config.retrain.train_runs})")
+    results = collect_results(config, layout)
+    rows = []
+    for task in config.tasks:
+        for method in config.methods:
+            recipe = method.recipe or config.retrain.recipe
+            for cell in (c for c in results["cells"] if c["task"] == task and c["method"] == method.name):
+                runs = cell.get("train_runs") or []
+                if len(runs) != config.retrain.train_runs:
+                    continue  # not finished
+                rows.append({"task": task, "seed": cell["seed"], "method": method.name,
+                             "recipe": "default" if recipe == DEFAULT_RECIPE else recipe, "recipe_name": recipe,
+                             "test_rollouts": len(runs[0]["test_outcomes"]),
+                             "test_success": [round(100 * r["test_success_rate"], 2) for r in runs]})
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("folder", type=Path)
+    parser.add_argument("--write", action="store_true", help="write FOLDER/spread.json")
+    args = parser.parse_args()
+    rows = spread_rows(args.folder)
+    print("| task | seed | method | recipe | test success per run (%) | mean | std | range | floor | bound | "
+          "training seed adds |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for row in rows:
+        values = np.array(row["test_success"])
+        mean, std = values.mean(), values.std(ddof=1)
+        p = mean / 100
+        floor = 100 * np.sqrt(p * (1 - p) / row["test_rollouts"])
+        bound = max(5.0, 1.5 * floor)
+        adds = np.sqrt(max(0.0, std ** 2 - floor ** 2))
+        per_run = " / ".join(f"{v:.0f}" for v in values)
+        print(f"| {row['task']} | {row['seed']} | {row['method']} | {row['recipe_name']} | {per_run} | {mean:.1f} "
+              f"| {std:.1f} | {values.min():.0f}-{values.max():.0f} | {floor:.1f} "
+              f"| {bound:.1f}{' (met)' if std <= bound else ''} | {adds:.1f} |")
+    if args.write:
+        write_json(args.folder / "spread.json", rows)
+        print(f"\nwrote {args.folder / 'spread.json'}")
+
+
+if __name__ == "__main__":
+    main()
