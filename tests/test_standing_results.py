@@ -12,6 +12,7 @@ method must have its row against the archive's first method (BC), negative ones 
 from __future__ import annotations
 
 import functools
+import json
 import re
 from pathlib import Path
 
@@ -124,6 +125,8 @@ def test_every_archived_method_is_shown_against_bc() -> None:
     archives = sorted(p.parent for p in RESULTS.glob("*/*/config.json"))
     assert archives, "no archives under benchmarks/results/"
     for folder in archives:
+        if (folder / "spread.json").exists():
+            continue  # a training-seed spread, not a comparison of methods: checked below
         archive = folder.relative_to(ROOT).as_posix()
         config, _ = _archive(archive)
         base = config.methods[0].name
@@ -138,3 +141,18 @@ def test_a_changed_number_is_caught() -> None:
     assert any(d.startswith("mean:") for d in differences(row))
     with pytest.raises(AssertionError, match="no method"):
         recompute(row["archive"], row["task"], "no such method", row["minus"])
+
+
+def test_every_spread_recomputes_from_its_archive() -> None:
+    """An archive's spread.json (test success per training run, per cell) is what
+    benchmarks/development/recipe_spread.py computes from the archive's own results."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("recipe_spread", ROOT / "benchmarks/development/recipe_spread.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    folders = sorted(p.parent for p in RESULTS.glob("*/*/spread.json"))
+    assert folders, "no spread measurement under benchmarks/results/"
+    for folder in folders:
+        stored = json.loads((folder / "spread.json").read_text())
+        assert stored and module.spread_rows(folder) == stored, folder
