@@ -15,7 +15,6 @@ import json
 import os
 import shutil
 import signal
-import tempfile
 import threading
 from collections.abc import Iterator
 from pathlib import Path
@@ -36,7 +35,7 @@ from olaf.data.schema import (
     episode_name,
 )
 from olaf.errors import DatasetError, OlafError
-from olaf.files import atomic_write
+from olaf.files import atomic_write, exclusive_temp
 
 
 def check_output_path(path: str | Path, overwrite: bool) -> Path:
@@ -54,11 +53,10 @@ def check_output_path(path: str | Path, overwrite: bool) -> Path:
 def staged_output(path: Path) -> Iterator[Path]:
     """A fresh temporary file name in ``path``'s folder, to write the whole dataset under; it is
     moved onto ``path`` only when the block finishes, and removed (with its ``.parts/``) if the
-    block fails. The name is created exclusively (``mkstemp``: never an existing file or a
-    planted symlink), so nothing but this block writes there."""
-    fd, name = tempfile.mkstemp(dir=writable_parent(path), prefix=f".{path.name}.", suffix=".partial")
-    os.close(fd)
-    tmp = Path(name)
+    block fails. The name is created exclusively (:func:`olaf.files.exclusive_temp`: never an
+    existing file or a planted symlink), so nothing but this block writes there."""
+    writable_parent(path)
+    tmp = exclusive_temp(path, suffix=".partial")
     try:
         yield tmp
         os.replace(tmp, path)
