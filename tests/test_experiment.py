@@ -705,3 +705,32 @@ def test_a_config_extends_its_bases_dicts_key_by_key(tmp_path: Path) -> None:
     config = load_config(str(tmp_path / "q" / "c.json"))
     assert config.reasons == {"k": "the paper's", "seeds": "fresh"}  # written once in the base, kept
     assert (config.interactions, config.k, config.retrain.eval_n, config.retrain.eval_every) == (7, 15, 3, 2)
+
+
+def test_a_method_scored_at_its_last_checkpoint_rolls_out_no_validation(tiny_run: tuple[Path, dict],
+                                                                        tmp_path: Path) -> None:
+    retrain = {"epochs": 2, "steps_per_epoch": 5, "eval_every": 1, "eval_n": 2, "select": "validation", "test_n": 3}
+    config = load_config("tiny", {"retrain": retrain})
+    config.methods[1].select = "last"
+    out = tmp_path / "r"
+    shutil.copytree(tiny_run[0] / "can", out / "can")
+    for cell in config.methods:
+        shutil.rmtree(out / "can" / "seed0" / cell.slug)
+        (out / "can" / "seed0" / f"{cell.slug}.done.json").unlink()
+    results = run_experiment(config, out, workers=1, progress=False)
+    assert not results["missing"]
+    cells = {c["method"]: c for c in results["cells"]}
+    chosen, last = cells[config.methods[0].name], cells[config.methods[1].name]
+    assert "validation_success_rate" in chosen and "validation_success_rate" not in last
+    folder = out / "can" / "seed0" / config.methods[1].slug
+    assert json.loads((folder / "metrics.json").read_text())["evals"] == []  # no validation rollouts
+    assert last["selected_epoch"] == 2 and len(last["test_outcomes"]) == 3
+    assert last["test_seed"] == chosen["test_seed"]  # the same test rollouts: the pair is scored
+    assert results["paired"]["can"][config.methods[1].name]["rollouts"] == 3
+    assert f"{config.methods[1].name}: the last checkpoint" in (out / "results.md").read_text()
+    with pytest.raises(OlafError, match="select must be one of"):
+        load_config("tiny", {"retrain": retrain, "methods": [{"name": "BC", "select": "best"}]})
+    with pytest.raises(OlafError, match="needs retrain.select 'validation' or 'last'"):
+        load_config("tiny", {"methods": [{"name": "BC", "select": "last"}]})
+    with pytest.raises(OlafError, match="built for one round"):
+        load_config("tiny", {"retrain": retrain, "rounds": 2, "methods": [{"name": "BC", "select": "last"}]})

@@ -33,12 +33,15 @@ def spread_rows(folder: Path) -> list[dict]:
     for task in config.tasks:
         for method in config.methods:
             recipe = method.recipe or config.retrain.recipe
+            select = config.selection(method)  # the checkpoint rule is part of a recipe's result
+            name = recipe if select == "validation" else f"{recipe}, {select} checkpoint"
             for cell in (c for c in results["cells"] if c["task"] == task and c["method"] == method.name):
                 runs = cell.get("train_runs") or []
                 if len(runs) != config.retrain.train_runs:
                     continue  # not finished
                 rows.append({"task": task, "seed": cell["seed"], "method": method.name,
-                             "recipe": "default" if recipe == DEFAULT_RECIPE else recipe, "recipe_name": recipe,
+                             "recipe": "default" if recipe == DEFAULT_RECIPE and select == "validation" else name,
+                             "recipe_name": name,
                              "test_rollouts": len(runs[0]["test_outcomes"]),
                              "test_success": [round(100 * r["test_success_rate"], 2) for r in runs]})
     return rows

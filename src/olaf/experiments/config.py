@@ -30,7 +30,9 @@ from olaf.seeds import check_pipeline_seed
 from olaf.users.base import FEEDBACK_KINDS
 
 INITS = ("scratch", "pretrained")
-SELECTIONS = ("best", "validation")
+SELECTIONS = ("best", "validation", "last")
+# "validation" and "last" score every cell on the shared test rollouts; a method may pick either
+SCORED = ("validation", "last")
 PRESETS = ("table1", "table2", "table4", "table5", "demo", "tiny")
 
 
@@ -49,6 +51,9 @@ class MethodSpec:
     intervene: bool = False  # the user takes over after stopping (Table II)
     relabel: RelabelConfig | None = None  # its critic None: the experiment's critic
     recipe: str | None = None  # how its cells are optimized (olaf.policies.recipe); None: retrain.recipe
+    # how its checkpoint is chosen ("validation" or "last", where retrain.select is one of them); None:
+    # retrain.select
+    select: str | None = None
     # the paper's row this method reproduces ("I: OLAF (long feedback)", olaf.experiments.paper), printed
     # beside it in the report; a label, not a setting: methods that differ only in it are the same method
     paper: str = field(default="", compare=False)
@@ -66,6 +71,8 @@ class MethodSpec:
                 recipe_settings(self.recipe)
             except ConfigError as exc:
                 raise ConfigError(f"method {self.name!r}: {exc}") from None
+        if self.select is not None and self.select not in SCORED:
+            raise ConfigError(f"method {self.name!r}: select must be one of {SCORED} (or left out), got {self.select!r}")
         if self.feedback not in FEEDBACK_KINDS:
             raise ConfigError(f"method {self.name!r}: feedback must be one of {FEEDBACK_KINDS}, got {self.feedback!r}")
         if isinstance(self.relabel, dict):
@@ -88,7 +95,8 @@ class RetrainSpec:
     init: str = "scratch"  # or "pretrained": fine-tune the pretrained policy
     # "best": a cell scores its best checkpoint on the rollouts that chose it (the paper's protocol,
     # optimistic); "validation": the checkpoint is chosen on validation rollouts (their own seeds)
-    # and scored on test_n test rollouts that every method shares
+    # and scored on test_n test rollouts that every method shares; "last": no validation rollouts,
+    # the last checkpoint (the weight average, where the recipe keeps one) scored on the test rollouts
     select: str = "best"
     test_n: int = 0
     # training runs per cell, each with its own training seed (olaf.seeds.train_seed) on the same data,
@@ -106,12 +114,12 @@ class RetrainSpec:
             raise ConfigError(f"retrain.recipe: {exc}") from None
         if self.select not in SELECTIONS:
             raise ConfigError(f"retrain.select must be one of {SELECTIONS}, got {self.select!r}")
-        if (self.select == "validation") != (self.test_n > 0):
+        if (self.select in SCORED) != (self.test_n > 0):
             raise ConfigError("retrain.test_n (test rollouts) must be > 0 exactly when retrain.select is "
-                             f"'validation', got select {self.select!r} and test_n {self.test_n}")
-        if self.train_runs > 1 and self.select != "validation":
-            raise ConfigError(f"retrain.train_runs {self.train_runs} needs retrain.select 'validation' (each run "
-                             "chooses its checkpoint on validation rollouts and is scored on the shared test rollouts)")
+                             f"'validation' or 'last', got select {self.select!r} and test_n {self.test_n}")
+        if self.train_runs > 1 and self.select not in SCORED:
+            raise ConfigError(f"retrain.train_runs {self.train_runs} needs retrain.select "
+                             "'validation' or 'last' (each run is scored on the shared test rollouts)")
         for name in ("eval_every", "eval_n", "train_runs"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"retrain.{name} must be >= 1, got {getattr(self, name)}")
@@ -181,6 +189,11 @@ class ExperimentConfig:
             raise ConfigError(f"retrain.train_runs {self.retrain.train_runs} with rounds {self.rounds}: several "
                              "training runs per cell are built for one round only (a round collects with one policy)")
         for method in self.methods:
+            if method.select is not None and self.retrain.select not in SCORED:
+                raise ConfigError(f"method {method.name!r}: select {method.select!r} needs retrain.select 'validation' "
+                                 f"or 'last' (test rollouts every method shares), got {self.retrain.select!r}")
+            if self.selection(method) == "last" and self.rounds > 1:
+                raise ConfigError(f"method {method.name!r}: select 'last' is built for one round (rounds {self.rounds})")
             settings = self.relabel_settings(method)
             if (settings is not None and not critic_traits(settings.critic).writes_actions
                     and not Proposal(settings.proposal).chooses):
@@ -188,6 +201,10 @@ class ExperimentConfig:
                 raise ConfigError(f"method {method.name!r}: proposal {settings.proposal!r} needs an LLM critic "
                                   f"that writes actions ({', '.join(writers)}); the {settings.critic} critic "
                                   "chooses among one-dimensional moves")
+
+    def selection(self, method: MethodSpec) -> str:
+        """How ``method``'s checkpoint is chosen: its own ``select``, else ``retrain.select``."""
+        return method.select or self.retrain.select
 
     def relabel_settings(self, method: MethodSpec) -> RelabelConfig | None:
         """The method's relabel settings with its critic resolved (None: the method is not relabeled)."""

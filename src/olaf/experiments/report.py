@@ -198,10 +198,18 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
     if config.reasons:
         lines += ["Frozen settings and why:", ""] + [f"- `{key}`: {why}" for key, why in config.reasons.items()] + [""]
     retrain = config.retrain
-    if retrain.select == "validation":
+    last = [m.name for m in config.methods if config.selection(m) == "last"]
+    if retrain.select == "last" and len(last) == len(config.methods):
+        protocol = (f"Success rate on {retrain.test_n} test rollouts (seeds shared by every method) of each run's "
+                    "last checkpoint (no validation rollouts)")
+        if retrain.train_runs > 1:
+            protocol += f", averaged over {retrain.train_runs} training runs per cell (one training seed each)"
+    elif retrain.select in ("validation", "last"):
         protocol = (f"Success rate on {retrain.test_n} test rollouts (seeds shared by every method) of the checkpoint "
                     f"chosen on validation rollouts (every {retrain.eval_every} epochs, {retrain.eval_n} rollouts "
                     f"each, their own seeds)")
+        if last:
+            protocol += " (" + ", ".join(last) + ": the last checkpoint, no validation rollouts)"
         if retrain.train_runs > 1:
             protocol += (f", averaged over {retrain.train_runs} training runs per cell (one training seed each, "
                          "each choosing its own checkpoint)")

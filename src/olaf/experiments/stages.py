@@ -99,9 +99,12 @@ def _train(ctx: StageContext, task: str, seed: int, method: MethodSpec, data: li
     from olaf.train import train
 
     retrain = ctx.config.retrain
-    eval_seed = VALIDATION_SEED_BASE if retrain.select == "validation" else EVAL_SEED_BASE
+    select = ctx.config.selection(method)
+    eval_seed = VALIDATION_SEED_BASE if select == "validation" else EVAL_SEED_BASE
+    # "last": no validation rollouts; the last checkpoint is scored on the test rollouts
+    eval_every = 0 if select == "last" else retrain.eval_every
     config = retrain_config(task, data, seed=seed, epochs=retrain.epochs, steps_per_epoch=retrain.steps_per_epoch,
-                            eval_every=retrain.eval_every, eval_n=retrain.eval_n, eval_seed=eval_seed,
+                            eval_every=eval_every, eval_n=retrain.eval_n, eval_seed=eval_seed,
                             eval_workers=ctx.rollouts.workers, scheme=method.scheme,
                             scheme_options=method.scheme_options, init=init, device=retrain.device,
                             recipe=method.recipe or retrain.recipe)
@@ -125,7 +128,7 @@ def cell_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
     init = pretrained if config.retrain.init == "pretrained" else None
     if config.rounds == 1:
         data = [demos, str(layout.dataset(stage.task, stage.seed, data_key(config, method)))]
-        if config.retrain.train_runs > 1:
+        if config.retrain.train_runs > 1 or config.selection(method) == "last":
             return _runs_cell(ctx, stage, method, data, init)
         metrics = _train(ctx, stage.task, stage.seed, method, data, folder, init)
         rounds = [{"round": 1, "best_success_rate": metrics["best_success_rate"], "best_epoch": metrics["best_epoch"]}]
@@ -150,7 +153,7 @@ def cell_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
               "last_success_rate": metrics["last_success_rate"], "curve": curve, "rounds": rounds,
               "final_loss": float(np.round(metrics["epochs"][-1]["loss"], 4)),
               "rollouts": ctx.rollouts.describe(), "data": metrics["data"]}
-    if config.retrain.select == "validation":
+    if config.selection(method) == "validation":
         if config.rounds == 1:
             result.update(_test(ctx, stage, metrics, folder))
         else:  # the cell's score is its last round's
@@ -167,22 +170,31 @@ def _runs_cell(ctx: StageContext, stage: Stage, method: MethodSpec, data: list[s
     rollouts and is scored on the shared test rollouts (kept in its folder, so a resumed cell
     rolls out none twice). The cell's numbers are the runs' means; ``test_outcomes`` is each test
     rollout's success averaged over the runs, and ``train_runs`` keeps every run's own."""
+    last = ctx.config.selection(method) == "last"
     runs = []
     for run in range(ctx.config.retrain.train_runs):
         out = ctx.layout.train_run_dir(stage.task, stage.seed, method.slug, run)
         seed = train_seed(stage.seed, run)
         metrics = _train(ctx, stage.task, seed, method, data, out, init)
-        if not metrics.get("evals"):
+        if last:  # no validation: the run's only score is its last checkpoint's on the test rollouts
+            test = _cached_test(ctx, stage, metrics, out, out, last=True)
+            metrics = {**metrics, "best_success_rate": test["test_success_rate"], "best_epoch": test["selected_epoch"],
+                       "last_success_rate": test["test_success_rate"],
+                       "evals": [{"epoch": test["selected_epoch"], "success_rate": test["test_success_rate"]}]}
+        elif not metrics.get("evals"):
             raise OlafError(f"{stage.label}: training run {run} ran no evaluation")
+        else:
+            test = _cached_test(ctx, stage, metrics, out, out)
         runs.append({"run": run, "train_seed": seed, "best_success_rate": metrics["best_success_rate"],
                      "best_epoch": metrics["best_epoch"], "last_success_rate": metrics["last_success_rate"],
                      "final_loss": float(np.round(metrics["epochs"][-1]["loss"], 4)), "curve": _curve(metrics),
-                     "data": metrics["data"], **_cached_test(ctx, stage, metrics, out, out)})
+                     "data": metrics["data"], **test})
     length = min(len(r["curve"]) for r in runs)
     curve = [[runs[0]["curve"][i][0], float(np.mean([r["curve"][i][1] for r in runs]))] for i in range(length)]
-    mean = {key: float(np.mean([r[key] for r in runs]))
-            for key in ("best_success_rate", "last_success_rate", "final_loss", "validation_success_rate",
-                        "test_success_rate")}
+    keys = ("best_success_rate", "last_success_rate", "final_loss", "test_success_rate")
+    mean = {key: float(np.mean([r[key] for r in runs])) for key in keys}
+    if not last:  # "last" runs choose nothing on validation rollouts: the cell has no validation score
+        mean["validation_success_rate"] = float(np.mean([r["validation_success_rate"] for r in runs]))
     return {"task": stage.task, "seed": stage.seed, "method": method.name, **mean,
             "best_epoch": runs[0]["best_epoch"], "curve": curve,
             "rounds": [{"round": 1, "best_success_rate": mean["best_success_rate"],
@@ -193,31 +205,39 @@ def _runs_cell(ctx: StageContext, stage: Stage, method: MethodSpec, data: list[s
             "train_runs": [{k: v for k, v in r.items() if k not in ("curve", "data")} for r in runs]}
 
 
-def _cached_test(ctx: StageContext, stage: Stage, metrics: dict[str, Any], run: Path, folder: Path) -> dict[str, Any]:
-    """A training run's validation-chosen checkpoint on the test rollouts, kept in ``folder``'s
-    ``test.done.json`` so that a resumed cell does not roll them out again."""
+def _cached_test(ctx: StageContext, stage: Stage, metrics: dict[str, Any], run: Path, folder: Path,
+                 last: bool = False) -> dict[str, Any]:
+    """A training run's chosen checkpoint (validation's, or with ``last`` the run's last) on the test
+    rollouts, kept in ``folder``'s ``test.done.json`` so that a resumed cell does not roll them out again."""
     marker = folder / "test.done.json"
+    epoch = metrics["epochs"][-1]["epoch"] if last else metrics["best_epoch"]
     if marker.exists():
         saved = json.loads(marker.read_text())
-        if saved.get("selected_epoch") == metrics["best_epoch"]:
+        if saved.get("selected_epoch") == epoch and ("validation_success_rate" in saved) != last:
             return saved
-    result = _test(ctx, stage, metrics, run)
+    result = _test(ctx, stage, metrics, run, last=last)
     write_json(marker, result)
     return result
 
 
-def _test(ctx: StageContext, stage: Stage, metrics: dict[str, Any], run: Path) -> dict[str, Any]:
-    """The checkpoint validation chose, scored once on the test rollouts every method shares."""
+def _test(ctx: StageContext, stage: Stage, metrics: dict[str, Any], run: Path, last: bool = False) -> dict[str, Any]:
+    """The checkpoint validation chose (or, with ``last``, the run's last checkpoint), scored once on
+    the test rollouts every method shares."""
     from olaf.evaluate import evaluate
 
-    chosen = run / f"epoch_{metrics['best_epoch']}.pt"
+    if last:
+        epoch, chosen = metrics["epochs"][-1]["epoch"], run / "last.pt"
+    else:
+        epoch, chosen = metrics["best_epoch"], run / f"epoch_{metrics['best_epoch']}.pt"
     if not chosen.exists():
         raise OlafError(f"{chosen} is missing (evaluations: {[e['epoch'] for e in metrics['evals']]})")
     result = evaluate(chosen, stage.task, n=ctx.config.retrain.test_n, seed=EVAL_SEED_BASE, progress=ctx.progress,
                       rollouts=ctx.rollouts)
-    return {"selected_epoch": metrics["best_epoch"], "validation_success_rate": metrics["best_success_rate"],
-            "test_success_rate": result.success_rate, "test_seed": EVAL_SEED_BASE,
-            "test_outcomes": [int(e["success"]) for e in result.episodes]}
+    out = {"selected_epoch": epoch, "test_success_rate": result.success_rate, "test_seed": EVAL_SEED_BASE,
+           "test_outcomes": [int(e["success"]) for e in result.episodes]}
+    if not last:
+        out["validation_success_rate"] = metrics["best_success_rate"]
+    return out
 
 
 def _round(ctx: StageContext, stage: Stage, method: MethodSpec, r: int, data: list[str], policy: Path,
