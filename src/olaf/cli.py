@@ -230,6 +230,51 @@ def _cmd_critic_eval(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_read(args: argparse.Namespace) -> int:
+    """Each line of a text file read by a reader at the task's reset scene, one line out per correction."""
+    import time
+    from pathlib import Path
+
+    from olaf.critic.readback import GRIP_WORDS, MOTION_WORDS
+    from olaf.critic.readers import make_reader
+    from olaf.critic.scene import scene_of
+    from olaf.envs import make_env
+
+    if args.file == "-":
+        lines = sys.stdin.read().splitlines()
+    else:
+        try:
+            lines = Path(args.file).read_text(encoding="utf-8").splitlines()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise OlafError(f"cannot read corrections from {args.file}: {exc}") from None
+    texts = [line.strip() for line in lines if line.strip() and not line.lstrip().startswith("#")]
+    if not texts:
+        raise OlafError(f"{args.file} holds no corrections (one per line; blank lines and # comments are skipped)")
+    env = make_env(args.task)
+    try:
+        env.reset(seed=0)
+        scene = scene_of(env)
+    finally:
+        env.close()
+    reader = make_reader(args.reader)
+    seconds = 0.0
+    print("| correction | motion | gripper | read by | s |\n|---|---|---|---|---|")
+    for text in texts:
+        start = time.perf_counter()
+        intent, detail = reader.read(text, scene)
+        spent = time.perf_counter() - start
+        seconds += spent
+        motion = MOTION_WORDS.get(intent.motion, intent.motion)
+        if intent.motion == "toward":
+            motion = f"toward the {intent.target or scene.stage_target or '?'}"
+        source = detail.get("source", args.reader)
+        cell = text.replace("|", "\\|")
+        print(f"| {cell} | {motion} | {GRIP_WORDS[intent.gripper]} | {source} | {spent:.3f} |")
+    print(f"\n{len(texts)} corrections read by the {args.reader} reader at a reset scene of {args.task}: "
+          f"{seconds / len(texts):.3f} s each on average (a model's first load included)")
+    return 0
+
+
 def _parse_overrides(pairs: list[str]) -> dict:
     """``key=value`` pairs, values parsed as JSON where they can be (numbers, lists, booleans)."""
     import json
@@ -555,6 +600,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="LLM answer protocol (openai; default %(default)s)")
     critic_args(p)
     p.set_defaults(func=_cmd_critic_eval)
+
+    from olaf.critic.readers import READERS
+
+    p = sub.add_parser("read", help="read a text file of corrections (one per line) and print what each means")
+    p.add_argument("file", help="a text file, one correction per line ('-': standard input)")
+    p.add_argument("--task", type=_task, required=True, help="the task whose scene names the objects")
+    p.add_argument("--reader", default="embedded", choices=READERS.names(),
+                   help="embedded (default: the parser, the model's heads where it finds nothing), rules, heads, "
+                        "keyword")
+    p.set_defaults(func=_cmd_read)
 
     from olaf.envs.display import MAX_SIZE as DISPLAY_MAX
     from olaf.envs.display import MIN_SIZE as DISPLAY_MIN

@@ -1,7 +1,9 @@
 """The critic: turns a verbal correction into relabeled actions (the paper's LLM-as-critic).
 
-Critics (``CRITICS``): ``embedded`` (offline, grounded: a small language model reads the intent,
-the scene picks the move), ``keyword`` (a rule parser, a baseline), ``oracle`` (the simulated
+Critics (``CRITICS``): ``embedded`` (offline, grounded: a parser of people's words reads the
+intent, a small language model's heads where it finds nothing, the scene picks the move),
+``heads`` (the language model's heads alone, the reader before 2026-12-19), ``keyword`` (the
+first direction word, a baseline), ``oracle`` (the simulated
 user's privileged intent, an upper bound) and ``openai`` (any OpenAI-compatible chat endpoint,
 with the paper's prompts). Each entry is a factory ``(proposal, protocol, cache, temperature,
 options) -> Critic``, imported only when used.
@@ -20,6 +22,7 @@ from olaf.registry import Registry
 
 CRITICS = Registry("critic", {
     "embedded": "olaf.critic.embedded:embedded_critic",
+    "heads": "olaf.critic.embedded:heads_critic",
     "keyword": "olaf.critic.grounded:keyword_critic",
     "oracle": "olaf.critic.grounded:oracle_critic",
     "openai": "olaf.critic.llm:openai_critic",
@@ -38,6 +41,7 @@ class CriticTraits:
 
 TRAITS = {
     "embedded": CriticTraits(takes_options=False, writes_actions=False, loads_model=True),
+    "heads": CriticTraits(takes_options=False, writes_actions=False, loads_model=True),
     "keyword": CriticTraits(takes_options=False, writes_actions=False, loads_model=False),
     "oracle": CriticTraits(takes_options=False, writes_actions=False, loads_model=False),
     "openai": CriticTraits(takes_options=True, writes_actions=True, loads_model=False),

@@ -156,10 +156,10 @@ class Heads:
         return p / p.sum(axis=-1, keepdims=True)
 
 
-class EmbeddedReader:
-    """Correction text -> :class:`Intent`, with the heads' probabilities for the audit log."""
+class HeadsReader:
+    """Correction text -> :class:`Intent` by the heads alone, with their probabilities for the audit log."""
 
-    name = "embedded"
+    name = "heads"
     model_id = MODEL_ID
 
     def __init__(self, heads_path: Path = HEADS_PATH) -> None:
@@ -175,6 +175,31 @@ class EmbeddedReader:
         detail = {name: {label: round(float(p), 3) for label, p in zip(labels, probs[name][0])}
                   for name, labels in (("gripper", GRIPPERS), ("motion", MOTIONS))}
         return Intent(gripper=gripper, motion=motion, target=target), detail
+
+
+class EmbeddedReader:
+    """The shipped reader: the parser (:mod:`olaf.critic.parse`) where it finds a motion, a stay or a
+    gripper command in the words; the language model's heads only where it finds nothing (the model
+    is loaded at the first such correction, so most corrections cost a millisecond)."""
+
+    name = "embedded"
+
+    def __init__(self, heads_path: Path = HEADS_PATH) -> None:
+        from olaf.critic.parse import RuleReader
+
+        self.rules = RuleReader()
+        self.heads_path = heads_path
+        self._heads: HeadsReader | None = None
+        self.model_id = f"{self.rules.model_id}+{MODEL_ID}+heads-{_sha256(heads_path)[:12]}"
+
+    def read(self, text: str, scene: Scene) -> tuple[Intent, dict]:
+        intent, detail = self.rules.read(text, scene)
+        if detail["found"]:
+            return intent, {"source": "rules", **detail}
+        if self._heads is None:
+            self._heads = HeadsReader(self.heads_path)
+        intent, probs = self._heads.read(text, scene)
+        return intent, {"source": "heads", "words": detail["words"], **probs}
 
 
 def _fit_softmax(x: np.ndarray, y: np.ndarray, classes: int, l2: float, steps: int = 300,
@@ -248,3 +273,11 @@ def embedded_critic(proposal: Proposal, protocol: str, cache: Cache, temperature
     from olaf.critic.grounded import grounded_critic
 
     return grounded_critic(EmbeddedReader(), proposal, cache, options)
+
+
+def heads_critic(proposal: Proposal, protocol: str, cache: Cache, temperature: float,
+                 options: dict[str, Any]):
+    """The critic registry's ``heads`` entry (the model's heads alone: the reader before the parser)."""
+    from olaf.critic.grounded import grounded_critic
+
+    return grounded_critic(HeadsReader(), proposal, cache, options)

@@ -72,7 +72,8 @@ class MethodSpec:
             except ConfigError as exc:
                 raise ConfigError(f"method {self.name!r}: {exc}") from None
         if self.select is not None and self.select not in SCORED:
-            raise ConfigError(f"method {self.name!r}: select must be one of {SCORED} (or left out), got {self.select!r}")
+            raise ConfigError(f"method {self.name!r}: select must be one of {SCORED} (or left out), "
+                              f"got {self.select!r}")
         if self.feedback not in FEEDBACK_KINDS:
             raise ConfigError(f"method {self.name!r}: feedback must be one of {FEEDBACK_KINDS}, got {self.feedback!r}")
         if isinstance(self.relabel, dict):
@@ -193,7 +194,8 @@ class ExperimentConfig:
                 raise ConfigError(f"method {method.name!r}: select {method.select!r} needs retrain.select 'validation' "
                                  f"or 'last' (test rollouts every method shares), got {self.retrain.select!r}")
             if self.selection(method) == "last" and self.rounds > 1:
-                raise ConfigError(f"method {method.name!r}: select 'last' is built for one round (rounds {self.rounds})")
+                raise ConfigError(f"method {method.name!r}: select 'last' is built for one round "
+                                  f"(rounds {self.rounds})")
             settings = self.relabel_settings(method)
             if (settings is not None and not critic_traits(settings.critic).writes_actions
                     and not Proposal(settings.proposal).chooses):
