@@ -12,7 +12,6 @@ gripper-command accuracy on each set, load time, seconds per correction, and the
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 import time
 import zipfile
@@ -20,10 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).parent))
-from read_sets import load_set  # noqa: E402
-
-from olaf.critic.intent import GRIPPERS, MOTIONS  # noqa: E402
+from olaf.critic.intent import GRIPPERS, MOTIONS
+from olaf.critic.sets import load_set
 
 
 class MiniLM:

@@ -19,50 +19,13 @@ import json
 import time
 from pathlib import Path
 
-from olaf.critic.scene import Scene
-
-
-def reset_scene(task: str) -> Scene:
-    from olaf.critic.scene import scene_of
-    from olaf.envs import make_env
-
-    env = make_env(task)
-    env.reset(seed=0)
-    try:
-        return scene_of(env)
-    finally:
-        env.close()
-
-
-def load_set(path: Path) -> list[dict]:
-    rows = json.loads(path.read_text())
-    for i, row in enumerate(rows):
-        missing = {"text", "task", "motion", "gripper"} - set(row)
-        if missing:
-            raise SystemExit(f"{path}: item {i} lacks {sorted(missing)}")
-    return rows
+from olaf.critic.sets import load_set, read_set, reset_scene
 
 
 def make_reader(name: str):
-    from olaf.critic.readers import READERS
+    from olaf.critic.readers import make_reader as make
 
-    return READERS.load(name)()
-
-
-def score(reader, rows: list[dict], scenes: dict[str, Scene]) -> tuple[list[dict], float]:
-    out, seconds = [], 0.0
-    for row in rows:
-        scene = scenes[row["task"]]
-        start = time.perf_counter()
-        intent, _ = reader.read(row["text"], scene)
-        seconds += time.perf_counter() - start
-        motion_ok = intent.motion == row["motion"]
-        if motion_ok and row["motion"] == "toward":
-            motion_ok = intent.target == scene.landmark(row.get("target"))
-        out.append({**row, "read_motion": intent.motion, "read_target": intent.target,
-                    "read_gripper": intent.gripper, "motion_ok": bool(motion_ok),
-                    "gripper_ok": intent.gripper == row["gripper"]})
-    return out, seconds / max(len(rows), 1)
+    return make(name)
 
 
 def share(items: list[dict], key: str) -> str:
@@ -108,7 +71,7 @@ def main() -> None:
         start = time.perf_counter()
         reader.read("warm up", scenes[next(iter(scenes))])
         load = time.perf_counter() - start
-        scored, seconds = score(reader, rows, scenes)
+        scored, seconds = read_set(reader, rows, scenes)
         everything[name] = scored
         table += report(f"{name} (load {load:.1f} s)", scored, seconds)
         for field in ("style", "classes", "task"):

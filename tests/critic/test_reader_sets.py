@@ -56,3 +56,31 @@ def test_the_sets_and_the_parser_tests_share_no_sentence() -> None:
     assert in_tests == 0, f"{in_tests} parser-test sentences are in the sets"
     both = len(dev & held)  # counts only: an assertion that shows the sets would show held-out sentences
     assert both <= 4, f"{both} sentences in both sets"  # two writers apart: four terse commands in common
+
+
+# What benchmarks/results/reader/heldout_2026-12-19/table.md reports, read once with the readers frozen
+# at the commit before it (`.venv/bin/python benchmarks/reader/read_sets.py
+# benchmarks/reader/sets/heldout_2026-12-19.json --readers keyword heads rules embedded`).
+HELDOUT_COUNTS = {
+    "keyword": {"n": 180, "motion": 123, "commands": 63, "gripper_commands": 46, "gripper": 160, "both": 109},
+    "rules": {"n": 180, "motion": 177, "commands": 63, "gripper_commands": 62, "gripper": 178, "both": 175},
+    "embedded": {"n": 180, "motion": 175, "commands": 63, "gripper_commands": 62, "gripper": 177, "both": 173},
+}
+
+
+@pytest.fixture(scope="module")
+def scenes() -> dict:
+    from olaf.critic.sets import reset_scene
+
+    return {task: reset_scene(task) for task in ("can", "square", "threading", "coffee")}
+
+
+@pytest.mark.parametrize("name", sorted(HELDOUT_COUNTS))
+def test_the_heldout_figures_recompute(name: str, scenes: dict) -> None:
+    """Counts only (a failure prints no held-out sentence and no misreading)."""
+    from olaf.critic.readers import make_reader
+    from olaf.critic.sets import counts, read_set
+
+    scored, _ = read_set(make_reader(name), ROWS["heldout_2026-12-19"], scenes)
+    got = counts(scored)
+    assert got == HELDOUT_COUNTS[name], f"{name}: {got}"

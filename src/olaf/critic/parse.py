@@ -56,7 +56,7 @@ SHORTHANDS = {
     "towards": "toward", "infront": "in front", "ontop": "on top", "letgo": "let go", "gripper's": "gripper",
 }
 FILLERS = {"um", "umm", "uh", "uhh", "uhm", "er", "erm", "hmm", "hm", "like", "okay", "alright", "yeah", "yep",
-           "hey", "please", "just", "so", "well", "oh", "ugh", "whoa", "oops", "now", "thanks", "robot", "buddy",
+           "hey", "please", "just", "well", "oh", "ugh", "whoa", "oops", "now", "thanks", "robot", "buddy",
            "dude", "man", "sir", "kindly", "basically", "actually_filler"}
 TWO_WORD_FILLERS = (("you", "know"), ("i", "guess"), ("i", "think"), ("sort", "of"), ("kind", "of"),
                     ("all", "right"))
@@ -117,7 +117,7 @@ CLOSE_WORDS = ["close", "closing", "closes", "grab", "grabbing", "grasp", "grasp
                "take hold", "hold on", "hold onto", "hold it", "holding", "hold the", "hold tight", "hold firm",
                "tighten", "clutch", "snatch", "nab", "pick it", "grab it", "keep hold", "firm grip", "hang on",
                "hang onto", "hold", "grabbed", "clasp", "keep it in your hand", "keep your grip", "closed",
-               "snap shut", "close up", "clamp down"]
+               "snap shut", "close up", "clamp down", "gripped"]
 OPEN_WORDS = ["open", "opening", "release", "releasing", "let go", "let it go", "let it drop", "let it fall",
               "drop it", "drop the", "drop", "loosen", "unclamp", "ungrip", "unclench", "free it", "spread",
               "widen", "relax your", "let loose", "unhand", "ease off", "let that go", "let the", "letting go",
@@ -393,10 +393,17 @@ def clauses(words: list[str]) -> list[Clause]:
                 current.extend(hit)  # "the other way" is what it asks for
             i += len(hit)
             continue
+        if w in CONJUNCTIONS and not current:  # "so you're too far left": a leading conjunction
+            marker["purpose"] = marker["purpose"] or (w in PURPOSE_MARKERS and w not in {"and", "then", "or", "so"}
+                                                      and bool(out))
+            i += 1
+            continue
         if w in CONJUNCTIONS and current:
             close()
             marker = {"overrides": marker["overrides"] if w in {"and", "then"} else False,
-                      "purpose": w in PURPOSE_MARKERS and w not in {"and", "then", "or"}}
+                      "purpose": w in PURPOSE_MARKERS and w not in {"and", "then", "or"}
+                      # "so you can grab it" is a purpose, "so turn left" a request
+                      and not (w == "so" and i + 1 < len(words) and words[i + 1] not in {"that", "you", "it", "we"})}
             if w in {"instead", "rather"}:
                 marker["overrides"] = True
             i += 1
@@ -414,7 +421,8 @@ def _is_state(words: list[str]) -> bool:
         n = len(opener)
         if tuple(words[:n]) == opener:
             rest = words[n:]
-            if any(r in REQUEST_WORDS for r in rest[:3]) and not any(r in TOO for r in rest[:3]):
+            present = opener in (("you're",), ("you", "are"), ("you've",), ("you", "were"), ("you", "still"))
+            if present and any(r in REQUEST_WORDS for r in rest[:3]) and not any(r in TOO for r in rest[:3]):
                 return False  # "you need to go left", "you have to move up"
             return True
     return False
@@ -502,8 +510,8 @@ def _directions(clause: Clause, index: int, nouns: list[str]) -> list[Candidate]
             skip = True
         if hit == ("ahead",) and before == "go" and after in {"and", ""}:
             skip = True  # "go ahead and grasp it": carry on
-        if hit == ("back", "up") and before == "it" and i > 1 and words[i - 2] in {"close", "pick", "put", "open"}:
-            skip = True
+        if hit == ("back", "up") and "pick" in words[max(0, i - 4):i]:
+            skip = True  # "pick the can back up": take it again
         if hit == ("down",) and before in NOT_DOWN_BEFORE and before not in {"come", "drop"}:
             skip = True
         if w == "lower" and before in {"too", "is", "be", "are", "you're", "a"} and after in {"than", ""}:
@@ -595,8 +603,46 @@ _CLOSE = sorted(CLOSE_WORDS, key=lambda p: -len(p.split()))
 _OPEN = sorted(OPEN_WORDS, key=lambda p: -len(p.split()))
 
 
-def _gripper(parts: list[Clause]) -> tuple[str, bool]:
-    """The gripper command (open / close / keep) and whether any was found."""
+# "hold off on closing", "too early to grab": what follows is not to be done yet
+DEFERRALS = (("hold", "off"), ("wait", "with"), ("too", "early"), ("too", "soon"), ("no", "need"), ("not", "yet"),
+             ("don't", "want"), ("hold", "off", "on"))
+# the object was lost: to take it again the gripper must open first
+LOST = {"dropped", "drop", "lost", "fell", "slipped", "slip", "fallen", "dropping"}
+AGAIN = {"again", "retrieve", "regrasp", "re-grasp"}
+# "pick the can back up"
+
+
+def _deferred(words: list[str], i: int) -> bool:
+    for j in range(max(0, i - 4), i):
+        if any(tuple(words[j:j + len(d)]) == d for d in DEFERRALS):
+            return True
+    return False
+
+
+def _lost(parts: list[Clause]) -> bool:
+    """The correction reports the object lost ("you dropped it", "the can fell") or asks to take it
+    again: the gripper is to open, whatever verb of grasping follows."""
+    for clause in parts:
+        words = clause.words
+        if any(w in LOST for w in words) and (clause.state or any(w in {"it", "the", "you"} for w in words)):
+            if not any(w in {"don't", "not", "never"} for w in words):
+                return True
+        if "let" in words and "go" in words and clause.state:
+            return True
+        if any(w in AGAIN for w in words) and any(w in {"grab", "get", "pick", "grasp", "retrieve", "take", "back"}
+                                                  for w in words):
+            return True
+        if "pick" in words and "back" in words[words.index("pick"):]:
+            return True
+    return False
+
+
+def _gripper(parts: list[Clause], moving: bool = False) -> tuple[str, bool]:
+    """The gripper command (open / close / keep) and whether any was found. With ``moving`` (the
+    correction asks for a motion), a grasp verb in an infinitive ("move down to grab it") says what
+    the motion is for, not what the gripper is to do now."""
+    if _lost(parts):
+        return "open", True
     found: list[tuple[bool, str]] = []  # (overrides, value)
     for clause in parts:
         words = clause.words
@@ -638,8 +684,14 @@ def _gripper(parts: list[Clause]) -> tuple[str, bool]:
                 skip = True  # "you're still holding it": what it does, not a command
             if clause.state and phrase == "holding":
                 skip = True
+            if phrase in ("hold", "hold on") and after == "off":
+                skip = True  # "hold off on closing" defers, it does not grip
+            if moving and (before == "to" or (clause.purpose and before in {"can", "could"})) and value == "close" \
+                    and not _deferred(words, i):
+                skip = True  # "go down to grab the can": the grasp is the motion's purpose
             if not skip:
-                negated = _negated(words, i, 2) or (before in {"yet"} and _negated(words, i - 1, 2))
+                negated = _negated(words, i, 2) or (before in {"yet"} and _negated(words, i - 1, 2)) \
+                    or _deferred(words, i)
                 if negated and before == "stop" and value == "close":
                     value = "open"  # "stop squeezing"
                 elif negated:
@@ -658,7 +710,8 @@ def parse(text: str, scene: Scene) -> tuple[Intent, dict]:
     words = normalise(text, tuple(nouns))
     parts = clauses(words)
     candidates = [c for k, clause in enumerate(parts) for c in _directions(clause, k, nouns)]
-    gripper, has_gripper = _gripper(parts)
+    moving = any(c.kind in ("direction", "relative", "goal") for c in candidates)
+    gripper, has_gripper = _gripper(parts, moving)
     negated = [c.value[4:] for c in candidates if c.kind == "negated"]
     live = [c for c in candidates if c.kind not in ("negated",)]
     for c in live:
@@ -709,7 +762,7 @@ class RuleReader:
     """The parser alone: a reading for every correction, "none" / "keep" where it finds nothing."""
 
     name = "rules"
-    model_id = "rules-v1"
+    model_id = "rules-v2"
 
     def read(self, text: str, scene: Scene) -> tuple[Intent, dict]:
         return parse(text, scene)
