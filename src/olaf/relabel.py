@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from olaf.critic import CRITICS, DEFAULT_CRITIC, make_critic
+from olaf.critic import CRITICS, DEFAULT_CRITIC, critic_traits, make_critic
 from olaf.critic.backends import check_options
 from olaf.critic.base import DEFAULT_PROTOCOL, DEFAULT_TEMPERATURE, Decision, query_at, stop_query
 from olaf.critic.cache import DEFAULT_CACHE, Ledger
@@ -52,12 +52,14 @@ from olaf.files import exclusive_temp
 
 MODES = ("basic", "full")
 WINDOWS = ("each", "stop")
+RULES = ("paper", "grounded")
 # The order a results key names the settings in (olaf.experiments); every field is listed.
-_KEY_ORDER = ("critic", "proposal", "mode", "scale", "feedback", "k", "window", "protocol", "temperature")
+_KEY_ORDER = ("critic", "proposal", "mode", "scale", "feedback", "k", "window", "protocol", "temperature", "rule",
+              "other")
 _KEY_ALWAYS = ("critic", "proposal", "mode", "scale")
 _KEY_TOKENS = {"critic": str, "proposal": lambda v: v.replace("+", "_"), "mode": str, "scale": lambda v: f"s{v:g}",
                "feedback": lambda v: "nofb", "k": lambda v: f"k{v}", "window": lambda v: f"win{v}", "protocol": str,
-               "temperature": lambda v: f"t{v:g}"}
+               "temperature": lambda v: f"t{v:g}", "rule": str, "other": lambda v: f"other{v}"}
 
 
 @dataclass
@@ -78,6 +80,10 @@ class RelabelConfig:
     k: int | None = None  # steps before each stop to relabel; None: the dataset's K
     temperature: float = DEFAULT_TEMPERATURE
     window: str = "each"  # "each": the move on each step's own action; "stop": the paper's one action for all K
+    # "paper": the chosen candidate's action; "grounded": the reader's intent grounded in each window
+    # step's own textualized state (olaf.critic.ground), a full action per step
+    rule: str = "paper"
+    other: str = "hold"  # the grounded rule's axes the correction does not name (olaf.critic.ground.OTHER_AXES)
 
     def __post_init__(self) -> None:
         if self.critic is not None:
@@ -92,6 +98,16 @@ class RelabelConfig:
             raise OlafError(f"temperature must be in [0, 2], got {self.temperature}")
         if self.window not in WINDOWS:
             raise OlafError(f"unknown window {self.window!r}; known: {', '.join(WINDOWS)}")
+        if self.rule not in RULES:
+            raise OlafError(f"unknown relabel rule {self.rule!r}; known: {', '.join(RULES)}")
+        from olaf.critic.ground import OTHER_AXES
+
+        if self.other not in OTHER_AXES:
+            raise OlafError(f"unknown setting other {self.other!r} for the grounded rule; "
+                            f"known: {', '.join(OTHER_AXES)}")
+        if self.rule == "grounded" and self.critic is not None and critic_traits(self.critic).writes_actions:
+            raise OlafError(f"the grounded rule grounds a reader's intent; the {self.critic} critic writes actions "
+                            "(use embedded, keyword or oracle)")
         if self.window == "stop" and self.mode != "basic":
             raise OlafError("window 'stop' (one action for all K steps) needs mode 'basic' (one query per stop)")
 
@@ -177,6 +193,8 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
                 query = query_at(env, episode.states[i], correction, episode.actions[i], stop["kind"], stop["intent"])
                 decisions[i] = critic.decide(query)
                 _log(audit, name, j, i, query, decisions[i], flags)
+        if config.rule == "grounded" and steps:
+            decisions = _grounded(env, episode, steps, decisions, config.other)
         failed = [i for i in steps if not decisions[i].ok]
         for i in steps:
             d = decisions[i]
@@ -184,6 +202,11 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
                 status[i] = int(RelabelStatus.FAILED)
                 continue
             base = episode.actions[steps[-1] if config.window == "stop" else i]  # "stop": the query's original
+            if config.rule == "grounded":
+                actions[i] = d.audit["grounded_action"]
+                status[i] = int(RelabelStatus.RELABELED)
+                candidate[i] = -1
+                continue
             actions[i] = proposal.apply(base, d.index, d.grip, d.action_ints)
             status[i] = int(RelabelStatus.RELABELED)
             candidate[i] = -1 if d.index is None else d.index
@@ -218,6 +241,37 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
                       "critic": np.array(rows["critic"], dtype=object),
                       "flags": np.array(rows["flags"], dtype=object)}})
     return out, counts
+
+
+def _grounded(env: TaskEnv, episode: Episode, steps: list[int], decisions: dict[int, Decision],
+              other: str) -> dict[int, Decision]:
+    """Each window step's decision with its grounded action (``audit["grounded_action"]``): the
+    reader's intent grounded in the step's scene rebuilt from its state text alone."""
+    from dataclasses import replace as copy
+
+    from olaf.critic.ground import grounded_action
+    from olaf.critic.intent import Intent
+    from olaf.critic.scene import text_only_scene
+
+    def scene_at(i: int):
+        env.set_state(episode.states[i])
+        return text_only_scene(env.name, env.state_text())
+
+    anchor, end = scene_at(steps[0]), scene_at(steps[-1])
+    out = {}
+    for i in steps:
+        d = decisions[i]
+        intent = (d.audit or {}).get("intent") if d.ok else None
+        if not d.ok or not isinstance(intent, dict):
+            out[i] = d if not d.ok else Decision(False, error="the grounded rule needs the reader's intent",
+                                                 audit=d.audit)
+            continue
+        action = grounded_action(Intent(**intent), scene_at(i), anchor, episode.actions[i], other, end)
+        if action is None:
+            out[i] = Decision(False, error="the state text gives nothing to ground the intent in", audit=d.audit)
+        else:
+            out[i] = copy(d, audit={**d.audit, "grounded_action": action})
+    return out
 
 
 def _log(audit: Any, name: str, stop: int, step: int, query, decision: Decision, flags: list[str]) -> None:

@@ -1,0 +1,40 @@
+"""The speed profile of the scripted demos, which the grounded relabel rule commands.
+
+    .venv/bin/python benchmarks/development/demo_speed.py DEMOS.hdf5 [DEMOS.hdf5 ...]
+
+Prints, over every demo step: the percentiles of the dominant translation component |a| (the
+grounded rule's ``SPEED`` is its median on Can's demos, 0.79 on 2026-12-19, pipeline seed 93's
+``pretrain/demos.hdf5``), the share of steps each axis dominates and its median, and the median
+|yaw action| where the demos turn (``YAW_SPEED``, 0.25).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from olaf.data.hdf5 import episode_names, open_dataset, read_episode
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("demos", nargs="+")
+    args = parser.parse_args()
+    for path in args.demos:
+        with open_dataset(path) as f:
+            actions = np.concatenate([read_episode(f["data"][n]).actions for n in episode_names(f)])
+        move = actions[:, :3]
+        dominant = np.abs(move).max(1)
+        moving = dominant > 0.05
+        print(f"{path}: {len(actions)} steps, {moving.mean():.0%} moving")
+        print("  dominant |a| percentiles 25/50/75/90:", np.percentile(dominant[moving], [25, 50, 75, 90]).round(2))
+        for axis, name in enumerate("xyz"):
+            rows = (np.abs(move).argmax(1) == axis) & moving
+            print(f"  {name}: dominant on {rows.mean():.0%} of steps, median |a| {np.median(np.abs(move[rows, axis])):.2f}")
+        turning = np.abs(actions[:, 5]) > 0.05
+        print(f"  yaw: {turning.mean():.0%} of steps turn, median |a| {np.median(np.abs(actions[turning, 5])):.2f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,127 @@
+"""The grounded relabel rule: one correction becomes a full action for each window step, computed
+from that step's own textualized state (beyond the paper's one 0.2 nudge on one axis).
+
+The critic's reading gives the intent (a direction, a turn, a thing to go to, a gripper command);
+this module grounds it in each step's :class:`~olaf.critic.scene.Scene` *rebuilt from the state
+text alone* (:func:`olaf.critic.scene.text_only_scene`: positions, angles and the gripper's
+opening as the critic's prompt shows them; the stage and whether the robot holds the object are
+guessed from those numbers). It never reads the teacher, the plan expert, the task's stage
+machine or any simulator state the text does not carry.
+
+- A direction ("left") is a displacement goal from where the person stopped the robot (the
+  window's last step): ``DISPLACEMENT_CM`` along the named axis, or, if the stage's object lies that
+  way nearer than that, its coordinate on the axis. Each step servos toward the goal on the named
+  axis (never against the named sense); the axes the correction does not name follow ``other``:
+  ``hold`` (servo back to where the window began, its first step: the drift that made the mistake
+  is undone), ``original`` (the policy's own action) or ``zero``.
+- "Toward X" servos toward X's position in the text: sideways first while X is more than
+  ``SIDEWAYS_CM`` to the side (at the height the step is at), then straight down or up, aiming a
+  hover height above X where the guessed stage is to get above it; holding in a lifting stage, up.
+  No motion named ("don't close yet") is "toward the stage's object".
+- A turn: the yaw toward the named (or stage's) object's angle, at the demos' yaw speed;
+  clockwise / counterclockwise at that speed.
+- The gripper: the intent's command; "keep" keeps the policy's.
+
+Speeds are the demos' (``SPEED``: the median dominant-axis |action| of Can's scripted demos,
+``YAW_SPEED`` the median |yaw action| where the demos turn); within ``SLOW_CM`` of a goal the command
+shrinks linearly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from olaf.critic.intent import DIRECTIONS, SIDEWAYS_CM, Intent, turn
+from olaf.critic.proposals import gripper_value
+from olaf.critic.scene import HOVER_CM, Scene
+
+SPEED = 0.79  # median dominant-axis |action| over Can's scripted demo steps (benchmarks/development/demo_speed.py)
+YAW_SPEED = 0.25  # median |yaw action| over the demo steps that turn (the same script)
+SLOW_CM = 3.0  # a goal nearer than this: the command shrinks linearly to 0
+DISPLACEMENT_CM = 5.0  # how far a direction asks to go from where the window began, with no object that way
+OTHER_AXES = ("hold", "original", "zero")
+AXES = {"x": 0, "y": 1, "z": 2}
+
+
+def _servo(error_cm: np.ndarray) -> np.ndarray:
+    """A command toward ``error_cm`` (a vector in cm) at the demos' speed, slowing near the goal."""
+    norm = float(np.linalg.norm(error_cm))
+    if norm < 1e-9:
+        return np.zeros_like(error_cm, dtype=np.float64)
+    return SPEED * error_cm / norm * min(1.0, norm / SLOW_CM)
+
+
+def _goal_of(scene: Scene, name: str | None) -> tuple[str | None, np.ndarray | None]:
+    key = scene.landmark(name) or scene.landmark(scene.stage_target)
+    if key is None:
+        return None, None
+    goal = scene.landmarks[key].astype(np.float64).copy()
+    if scene.stage_purpose.lower().startswith("get above") and key == scene.landmark(scene.stage_target):
+        goal[2] += HOVER_CM
+    return key, goal
+
+
+def _toward(scene: Scene, name: str | None) -> np.ndarray | None:
+    """The translation toward the named object (the stage's where none is named)."""
+    if scene.holding and scene.stage_purpose.lower().startswith("lift"):
+        return np.array([0.0, 0.0, SPEED])
+    key, goal = _goal_of(scene, name)
+    if goal is None:
+        return None
+    delta = goal - scene.robot_pos
+    if float(np.linalg.norm(delta[:2])) > SIDEWAYS_CM:
+        out = np.zeros(3)
+        out[:2] = _servo(delta[:2])
+        return out
+    return _servo(delta)
+
+
+def grounded_action(intent: Intent, scene: Scene, anchor: Scene, original: np.ndarray,
+                    other: str = "hold", end: Scene | None = None) -> np.ndarray | None:
+    """The relabeled 7-D action for a window step whose text scene is ``scene`` (``anchor``: the
+    window's first step's, ``end`` its last step's; None: ``scene``), or None where the text gives
+    nothing to ground the intent in (no such object, no angle to turn toward)."""
+    if other not in OTHER_AXES:
+        raise ValueError(f"other must be one of {OTHER_AXES}, got {other!r}")
+    original = np.asarray(original, dtype=np.float64)
+    action = original.copy()
+    action[6] = gripper_value(intent.gripper, original)
+    here, start = scene.robot_pos.astype(np.float64), anchor.robot_pos.astype(np.float64)
+
+    def others(named: set[int]) -> None:
+        for k in set(range(3)) - named:
+            if other == "zero":
+                action[k] = 0.0
+            elif other == "hold":
+                action[k] = _servo(np.array([start[k] - here[k]]))[0]
+
+    if intent.motion in DIRECTIONS:
+        axis, sign = DIRECTIONS[intent.motion]
+        if axis == "yaw":
+            action[5] = sign * YAW_SPEED
+            others(set())
+        else:
+            i = AXES[axis]
+            stop = end or scene
+            origin = stop.robot_pos.astype(np.float64)
+            reach = DISPLACEMENT_CM
+            _, goal = _goal_of(stop, None)
+            if goal is not None:
+                along = sign * (goal[i] - origin[i])
+                if 0.5 < along < DISPLACEMENT_CM:  # the stage's object lies that way, nearer: stop at it
+                    reach = along
+            target = origin[i] + sign * reach
+            action[i] = sign * max(0.0, sign * _servo(np.array([target - here[i]]))[0])
+            others({i})
+    elif intent.motion == "rotate":
+        move = turn(scene, intent.target)
+        if move is None:
+            return None
+        action[5] = move[1] * YAW_SPEED
+        others(set())
+    else:  # toward an object, or no motion named: on with the stage
+        move = _toward(scene, intent.target)
+        if move is None:
+            return None
+        action[:3] = move
+    return np.clip(action, -1.0, 1.0)

@@ -1,0 +1,126 @@
+"""The grounded relabel rule: a direction points the named way from an off-plan state, "toward X"
+moves toward X from each window step, and the rule reads nothing the state text does not carry."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from olaf.critic.ground import SPEED, grounded_action
+from olaf.critic.intent import Intent
+from olaf.critic.scene import parse_state_text, scene_from_state, text_only_scene
+from olaf.data.hdf5 import iter_episodes
+from olaf.envs import make_env
+from olaf.relabel import RelabelConfig, relabel
+
+
+def _scene(robot, can=(3, -15, 84)):
+    text = (f"Robot Position: [{robot[0]} {robot[1]} {robot[2]}]\nRobot Angles: [0 0 10]\n"
+            f"Can Position: [{can[0]} {can[1]} {can[2]}]\nTarget Position: [16 36 80]\nGripper Opening: [71]")
+    return scene_from_state(parse_state_text(text), {"bin": "target"}, stage="approach", stage_target="can",
+                            stage_purpose="get above the can")
+
+
+ORIGINAL = np.array([0.3, -0.5, 0.2, 0.0, 0.0, 0.1, -1.0])  # an off-plan action: drifting right
+
+
+@pytest.mark.parametrize("motion,axis,sign", [("left", 1, 1), ("right", 1, -1), ("up", 2, 1), ("down", 2, -1),
+                                              ("forward", 0, 1), ("backward", 0, -1)])
+def test_a_direction_points_the_named_way_from_an_off_plan_state(motion: str, axis: int, sign: int) -> None:
+    anchor, end = _scene((2, -25, 89)), _scene((8, -33, 97))
+    here = _scene((6, -30, 95))  # the mistake went on: forward, right and up of where it began
+    action = grounded_action(Intent("keep", motion), here, anchor, ORIGINAL, other="hold", end=end)
+    assert sign * action[axis] > 0.1  # the named way, whatever the policy was doing
+    for k in {0, 1, 2} - {axis}:  # the other axes servo back to where the window began
+        start, now = anchor.robot_pos[k], here.robot_pos[k]
+        assert action[k] * (start - now) >= 0
+    assert action[6] == -1.0  # keep: the policy's gripper
+
+
+def test_a_direction_never_pushes_against_its_sense_past_its_goal() -> None:
+    anchor = end = _scene((2, -25, 89))
+    past = _scene((2, -5, 89))  # 20 cm to the left of where it stopped: past any goal "left" sets
+    assert grounded_action(Intent("keep", "left"), past, anchor, ORIGINAL, end=end)[1] == 0.0
+
+
+def test_toward_moves_toward_the_object_from_each_step() -> None:
+    anchor = _scene((2, -25, 89))
+    for robot in ((2, -25, 89), (-6, -10, 92), (10, -20, 95)):
+        here = _scene(robot)
+        action = grounded_action(Intent("keep", "toward", "can"), here, anchor, ORIGINAL)
+        offset = here.landmarks["can"] - here.robot_pos
+        assert np.dot(action[:2], offset[:2]) > 0 and np.linalg.norm(action[:3]) <= SPEED + 1e-9
+    over = _scene((3, -15, 99))  # over the can, above the hover height: straight down
+    action = grounded_action(Intent("keep", "toward", "can"), over, anchor, ORIGINAL)
+    assert action[2] < 0 and abs(action[0]) < 0.2 and abs(action[1]) < 0.2
+
+
+def test_the_gripper_follows_the_intent() -> None:
+    scene = _scene((2, -25, 89))
+    assert grounded_action(Intent("close", "none"), scene, scene, ORIGINAL)[6] == 1.0
+    assert grounded_action(Intent("open", "up"), scene, scene, ORIGINAL)[6] == -1.0
+
+
+def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_path: Path,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """Relabels from scenes rebuilt from each step's state text alone equal the pipeline's, and the
+    pipeline's grounding step never asks the simulator for its stage or a reference expert."""
+    import json
+
+    import olaf.relabel as relabel_module
+
+    real = relabel_module._grounded
+
+    def guarded(env, episode, steps, decisions, other):
+        def refuse(*args, **kwargs):
+            raise AssertionError("the grounded rule asked the simulator for what the text does not carry")
+        env.stage = env.expert_action = refuse  # instance attributes shadow the methods while it grounds
+        try:
+            return real(env, episode, steps, decisions, other)
+        finally:
+            del env.stage, env.expert_action
+
+    monkeypatch.setattr(relabel_module, "_grounded", guarded)
+    out = tmp_path / "grounded.hdf5"
+    summary = relabel(can_interactions, out, RelabelConfig(critic="oracle", rule="grounded"), progress=False,
+                      cache_dir=None)
+    monkeypatch.undo()
+    assert summary.stops >= 1 and summary.relabeled_steps > 0
+    env = make_env("can")
+    checked = 0
+    try:
+        for _, episode in iter_episodes(out):
+            status = episode.extras["relabel_status"]
+            steps = np.flatnonzero(status == 1)
+            if not len(steps):
+                continue
+            table = episode.tables["relabels"]
+            for stop, intent in zip(table["step"], table["intent"], strict=True):
+                window = [int(i) for i in steps if stop - 15 <= i < stop]
+                if not window:
+                    continue
+                texts = {}
+                for i in window:
+                    env.set_state(episode.states[i])
+                    texts[i] = env.state_text()
+                anchor, end = text_only_scene("can", texts[window[0]]), text_only_scene("can", texts[window[-1]])
+                for i in window:
+                    again = grounded_action(Intent(**json.loads(intent)), text_only_scene("can", texts[i]), anchor,
+                                            episode.extras["relabel_original_actions"][i], end=end)
+                    assert np.allclose(again, episode.actions[i])
+                    checked += 1
+    finally:
+        env.close()
+    assert checked > 0
+
+
+def test_the_grounded_rule_needs_a_reader() -> None:
+    from olaf.errors import OlafError
+
+    with pytest.raises(OlafError, match="grounds a reader's intent"):
+        RelabelConfig(critic="openai", rule="grounded")
+    with pytest.raises(OlafError, match="unknown relabel rule"):
+        RelabelConfig(rule="teacher")
+    assert RelabelConfig(critic="oracle", rule="grounded").key() == "oracle_onedim_original_basic_s0.2_grounded"
