@@ -31,7 +31,8 @@ def main() -> None:
         print("  dominant |a| percentiles 25/50/75/90:", np.percentile(dominant[moving], [25, 50, 75, 90]).round(2))
         for axis, name in enumerate("xyz"):
             rows = (np.abs(move).argmax(1) == axis) & moving
-            print(f"  {name}: dominant on {rows.mean():.0%} of steps, median |a| {np.median(np.abs(move[rows, axis])):.2f}")
+            median = np.median(np.abs(move[rows, axis]))
+            print(f"  {name}: dominant on {rows.mean():.0%} of steps, median |a| {median:.2f}")
         turning = np.abs(actions[:, 5]) > 0.05
         print(f"  yaw: {turning.mean():.0%} of steps turn, median |a| {np.median(np.abs(actions[turning, 5])):.2f}")
 
