@@ -52,14 +52,15 @@ from olaf.files import exclusive_temp
 
 MODES = ("basic", "full")
 WINDOWS = ("each", "stop")
-RULES = ("paper", "grounded")
+RULES = ("paper", "grounded", "teacher")
 # The order a results key names the settings in (olaf.experiments); every field is listed.
 _KEY_ORDER = ("critic", "proposal", "mode", "scale", "feedback", "k", "window", "protocol", "temperature", "rule",
-              "other")
+              "other", "reference")
 _KEY_ALWAYS = ("critic", "proposal", "mode", "scale")
 _KEY_TOKENS = {"critic": str, "proposal": lambda v: v.replace("+", "_"), "mode": str, "scale": lambda v: f"s{v:g}",
                "feedback": lambda v: "nofb", "k": lambda v: f"k{v}", "window": lambda v: f"win{v}", "protocol": str,
-               "temperature": lambda v: f"t{v:g}", "rule": str, "other": lambda v: f"other{v}"}
+               "temperature": lambda v: f"t{v:g}", "rule": str, "other": lambda v: f"other{v}",
+               "reference": lambda v: f"ref{v}"}
 
 
 @dataclass
@@ -81,8 +82,11 @@ class RelabelConfig:
     temperature: float = DEFAULT_TEMPERATURE
     window: str = "each"  # "each": the move on each step's own action; "stop": the paper's one action for all K
     # "paper": the chosen candidate's action; "grounded": the reader's intent grounded in each window
-    # step's own textualized state (olaf.critic.ground), a full action per step
+    # step's own textualized state (olaf.critic.ground), a full action per step; "teacher": the
+    # simulated user's reference expert's own action on each window step (a ceiling for experiments:
+    # it reads the simulator, no critic is asked)
     rule: str = "paper"
+    reference: str = "teacher"  # the "teacher" rule's expert: "teacher" (Markov) or "plan"
     other: str = "hold"  # the grounded rule's axes the correction does not name (olaf.critic.ground.OTHER_AXES)
 
     def __post_init__(self) -> None:
@@ -195,6 +199,9 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
                 _log(audit, name, j, i, query, decisions[i], flags)
         if config.rule == "grounded" and steps:
             decisions = _grounded(env, episode, steps, decisions, config.other)
+        elif config.rule == "teacher" and steps:
+            wanted = _teacher_actions(env, episode, steps, config.reference)
+            decisions = {i: Decision(True, audit={"intent": None, "grounded_action": wanted[i]}) for i in steps}
         failed = [i for i in steps if not decisions[i].ok]
         for i in steps:
             d = decisions[i]
@@ -202,7 +209,7 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
                 status[i] = int(RelabelStatus.FAILED)
                 continue
             base = episode.actions[steps[-1] if config.window == "stop" else i]  # "stop": the query's original
-            if config.rule == "grounded":
+            if config.rule in ("grounded", "teacher"):
                 actions[i] = d.audit["grounded_action"]
                 status[i] = int(RelabelStatus.RELABELED)
                 candidate[i] = -1
@@ -272,6 +279,27 @@ def _grounded(env: TaskEnv, episode: Episode, steps: list[int], decisions: dict[
         else:
             out[i] = copy(d, audit={**d.audit, "grounded_action": action})
     return out
+
+
+def _teacher_actions(env: TaskEnv, episode: Episode, steps: list[int], reference: str) -> dict[int, np.ndarray]:
+    """The reference expert's action at each of ``steps``, the expert kept in step along the
+    episode's trajectory from its start, as the simulated user keeps its reference."""
+    from olaf.envs import make_expert
+
+    expert = make_expert(env, seed=0, reference=reference)
+    env.set_state(episode.states[0])
+    env.t = 0
+    env._track_rest_height()  # the object's resting height, from the episode's first state
+    wanted = {}
+    for i in range(steps[-1] + 1):
+        env.set_state(episode.states[i])
+        env.t = i
+        env._track_rest_height()
+        expert.sync()
+        action = expert.act()
+        if i in steps:
+            wanted[i] = np.asarray(action, dtype=np.float64)
+    return wanted
 
 
 def _log(audit: Any, name: str, stop: int, step: int, query, decision: Decision, flags: list[str]) -> None:

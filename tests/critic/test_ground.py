@@ -122,5 +122,18 @@ def test_the_grounded_rule_needs_a_reader() -> None:
     with pytest.raises(OlafError, match="grounds a reader's intent"):
         RelabelConfig(critic="openai", rule="grounded")
     with pytest.raises(OlafError, match="unknown relabel rule"):
-        RelabelConfig(rule="teacher")
+        RelabelConfig(rule="magic")
     assert RelabelConfig(critic="oracle", rule="grounded").key() == "oracle_onedim_original_basic_s0.2_grounded"
+
+
+def test_the_teacher_rule_gives_the_reference_experts_actions_on_the_window(can_interactions: Path,
+                                                                             tmp_path: Path) -> None:
+    out = tmp_path / "teacher.hdf5"
+    summary = relabel(can_interactions, out, RelabelConfig(critic="oracle", rule="teacher"), progress=False,
+                      cache_dir=None)
+    assert summary.relabeled_steps > 0 and summary.failed_stops == 0
+    for _, episode in iter_episodes(out):
+        changed = episode.extras["relabel_status"] == 1
+        assert np.all(np.abs(episode.actions[changed]) <= 1.0)
+        moved = np.abs(episode.actions[changed] - episode.extras["relabel_original_actions"][changed]).max(initial=0)
+        assert not changed.any() or moved > 0
