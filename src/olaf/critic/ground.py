@@ -13,7 +13,8 @@ machine or any simulator state the text does not carry.
   way nearer than that, its coordinate on the axis. Each step servos toward the goal on the named
   axis (never against the named sense); the axes the correction does not name follow ``other``:
   ``hold`` (servo back to where the window began, its first step: the drift that made the mistake
-  is undone), ``original`` (the policy's own action) or ``zero``.
+  is undone), ``original`` (the policy's own action), ``zero``, or ``object`` (those axes of the
+  servo toward the stage's object, as "toward" below computes it).
 - "Toward X" servos toward X's position in the text: sideways first while X is more than
   ``SIDEWAYS_CM`` to the side (at the height the step is at), then straight down or up, aiming a
   hover height above X where the guessed stage is to get above it; holding in a lifting stage, up.
@@ -39,7 +40,7 @@ SPEED = 0.79  # median dominant-axis |action| over Can's scripted demo steps (be
 YAW_SPEED = 0.25  # median |yaw action| over the demo steps that turn (the same script)
 SLOW_CM = 3.0  # a goal nearer than this: the command shrinks linearly to 0
 DISPLACEMENT_CM = 5.0  # how far a direction asks to go from where the window began, with no object that way
-OTHER_AXES = ("hold", "original", "zero")
+OTHER_AXES = ("hold", "original", "zero", "object")
 AXES = {"x": 0, "y": 1, "z": 2}
 
 
@@ -89,11 +90,14 @@ def grounded_action(intent: Intent, scene: Scene, anchor: Scene, original: np.nd
     here, start = scene.robot_pos.astype(np.float64), anchor.robot_pos.astype(np.float64)
 
     def others(named: set[int]) -> None:
+        toward = _toward(scene, None) if other == "object" else None
         for k in set(range(3)) - named:
             if other == "zero":
                 action[k] = 0.0
             elif other == "hold":
                 action[k] = _servo(np.array([start[k] - here[k]]))[0]
+            elif other == "object":
+                action[k] = 0.0 if toward is None else toward[k]
 
     if intent.motion in DIRECTIONS:
         axis, sign = DIRECTIONS[intent.motion]
