@@ -197,7 +197,7 @@ def _cmd_relabel(args: argparse.Namespace) -> int:
 
     config = RelabelConfig(critic=args.critic, proposal=args.proposal, scale=args.scale, mode=args.mode,
                            protocol=args.protocol, feedback=not args.no_feedback, k=args.k,
-                           temperature=args.temperature, window=args.window)
+                           temperature=args.temperature, window=args.window, rule=args.rule, other=args.other)
     summary = relabel(args.interactions, args.out, config, overwrite=args.overwrite,
                       cache_dir=None if args.no_cache else args.cache, options=_critic_options(args.option))
     print(summary.text())
@@ -558,8 +558,9 @@ def build_parser() -> argparse.ArgumentParser:
     from olaf.critic import CRITICS, DEFAULT_CRITIC
     from olaf.critic.base import PROTOCOLS
     from olaf.critic.cache import DEFAULT_CACHE
+    from olaf.critic.ground import OTHER_AXES
     from olaf.critic.proposals import PROPOSALS
-    from olaf.relabel import MODES, WINDOWS, RelabelConfig
+    from olaf.relabel import MODES, RULES, WINDOWS, RelabelConfig
 
     relabel_defaults = RelabelConfig()
 
@@ -586,6 +587,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--window", default=relabel_defaults.window, choices=WINDOWS,
                    help="each: the chosen move on each step's own action (default); stop: the paper's text, "
                         "the stop's action plus the move on every step")
+    p.add_argument("--rule", default=relabel_defaults.rule, choices=RULES,
+                   help="paper: the chosen candidate (default); grounded: the reader's intent grounded in each "
+                        "window step's state text, a full action per step (embedded, keyword or oracle critic); "
+                        "teacher: the reference expert's action (a ceiling, simulated-user data)")
+    p.add_argument("--other", default=relabel_defaults.other, choices=OTHER_AXES,
+                   help="the grounded rule's axes the correction does not name (default %(default)s)")
     p.add_argument("--overwrite", action="store_true")
     critic_args(p)
     p.set_defaults(func=_cmd_relabel)
