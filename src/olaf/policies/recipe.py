@@ -26,6 +26,9 @@ RECIPES: dict[str, dict[str, Any]] = {
     # the field's usual stabilizers (diffusion policy's and LeRobot's EMA of the weights, warm-up
     # then cosine decay, gradient-norm clipping)
     "stable": {"ema_decay": 0.999, "lr_schedule": "cosine", "warmup_steps": 200, "grad_clip": 1.0},
+    # the stabilizers one at a time (stable lowered the mean by 9-20 points on Can seed 93, 2026-12-19)
+    "ema": {"ema_decay": 0.999, "lr_schedule": "constant", "warmup_steps": 0, "grad_clip": 0.0},
+    "ema+cosine": {"ema_decay": 0.999, "lr_schedule": "cosine", "warmup_steps": 200, "grad_clip": 0.0},
 }
 
 
