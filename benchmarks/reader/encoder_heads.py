@@ -55,24 +55,11 @@ class MiniLM:
 
 
 def fit_heads(features, corpus) -> dict:
-    from olaf.critic.embedded import _fit_softmax
+    from olaf.critic.embedded import fit_head
 
-    heads = {}
-    n = len(corpus)
-    split = int(0.9 * n)
-    for head, labels in (("motion", MOTIONS), ("gripper", GRIPPERS)):
-        x = features[head]
-        y = np.array([labels.index(i[head]) for _, i in corpus])
-        mean, std = x.mean(0), x.std(0) + 1e-6
-        z = ((x - mean) / std).astype(np.float32)
-        scores = {}
-        for l2 in (1e-4, 1e-3, 1e-2):
-            w, b = _fit_softmax(z[:split], y[:split], len(labels), l2)
-            scores[l2] = float(np.mean(np.argmax(z[split:] @ w + b, 1) == y[split:]))
-        best = max(scores, key=scores.get)
-        w, b = _fit_softmax(z, y, len(labels), best)
-        heads[head] = (mean, std, w, b)
-    return heads
+    split = int(0.9 * len(corpus))
+    return {head: fit_head(features[head], np.array([labels.index(i[head]) for _, i in corpus]), len(labels), split)[0]
+            for head, labels in (("motion", MOTIONS), ("gripper", GRIPPERS))}
 
 
 def predict(heads, head, x):

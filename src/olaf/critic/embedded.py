@@ -222,6 +222,20 @@ def _fit_softmax(x: np.ndarray, y: np.ndarray, classes: int, l2: float, steps: i
     return w.detach().numpy(), b.detach().numpy()
 
 
+def fit_head(feats: np.ndarray, y: np.ndarray, classes: int, split: int) -> tuple[tuple, float, float]:
+    """One head on standardised features: the L2 strength chosen on the rows from ``split`` on,
+    then refit on all rows. Returns ((mean, std, weights, bias), its split accuracy, the L2)."""
+    mean, std = feats.mean(0), feats.std(0) + 1e-6
+    x = ((feats - mean) / std).astype(np.float32)
+    scores = {}
+    for l2 in (1e-4, 1e-3, 1e-2):
+        w, b = _fit_softmax(x[:split], y[:split], classes, l2)
+        scores[l2] = float(np.mean(np.argmax(x[split:] @ w + b, 1) == y[split:]))
+    best = max(scores, key=scores.get)
+    w, b = _fit_softmax(x, y, classes, best)
+    return (mean, std, w, b), scores[best], best
+
+
 def train(out: Path = HEADS_PATH, n: int = 6000, seed: int = 0) -> dict:
     """Fit the heads on the corpus: the L2 strength is chosen on a 10% split (reported), then
     each head is refit on all of it and saved."""
@@ -237,17 +251,9 @@ def train(out: Path = HEADS_PATH, n: int = 6000, seed: int = 0) -> dict:
     for head, labels_of in HEAD_LABELS.items():
         feats = lm.features(texts, head, progress=True)
         y = np.array([labels_of.index(i[head]) for _, i in corpus])
-        mean, std = feats.mean(0), feats.std(0) + 1e-6
-        x = ((feats - mean) / std).astype(np.float32)
-        scores = {}
-        for l2 in (1e-4, 1e-3, 1e-2):
-            w, b = _fit_softmax(x[:split], y[:split], len(labels_of), l2)
-            scores[l2] = float(np.mean(np.argmax(x[split:] @ w + b, 1) == y[split:]))
-        best = max(scores, key=scores.get)
-        metrics[f"{head}_heldout_accuracy"] = scores[best]
-        metrics[f"{head}_l2"] = best
-        w, b = _fit_softmax(x, y, len(labels_of), best)
-        params[head] = (mean, std, w, b)
+        params[head], accuracy, l2 = fit_head(feats, y, len(labels_of), split)
+        metrics[f"{head}_heldout_accuracy"] = accuracy
+        metrics[f"{head}_l2"] = l2
     Heads(params).save(out, metrics)
     metrics["seconds"] = round(time.time() - start, 1)
     return metrics
