@@ -83,7 +83,7 @@ def recompute(archive: str, task: str, method: str, base: str) -> dict[str, str]
     development = ", development" if archive.startswith("benchmarks/results/development/") else ""
     return {"seeds": f"{d.seeds} ({_span(config.seeds)}{development})",
             "mean": f"{d.mean:+.1f}",
-            "t": f"[{d.t_low:+.1f}, {d.t_high:+.1f}]",
+            "t": f"[{d.t_low:+.1f}, {d.t_high:+.1f}]" if d.seeds > 1 else "- (one seed)",
             "bootstrap": f"[{d.low:+.1f}, {d.high:+.1f}]",
             "paper": f"{ours[0] - theirs[0]:+.1f}" if ours and theirs else "-"}
 
