@@ -194,3 +194,19 @@ def test_an_output_name_longer_than_the_system_allows_is_one_line(can_policy: Pa
         result = _run("eval", "--policy", str(can_policy), "--n", "1", "--json", str(tmp_path / name))
         assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr[-1500:]
         assert "argument --json" in result.stderr, result.stderr[-500:]
+
+
+def test_read_prints_what_each_correction_means(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    path = tmp_path / "mine.txt"
+    path.write_text("# my words\num go go left\n\nyoure too far rigth\nreach for the can and grabit\n")
+    assert main(["read", str(path), "--task", "can", "--reader", "rules"]) == 0
+    out = capsys.readouterr().out
+    assert "| um go go left | left | keep the gripper | rules |" in out
+    assert "| youre too far rigth | left |" in out
+    assert "| reach for the can and grabit | toward the can | close the gripper |" in out
+    assert "3 corrections read by the rules reader" in out
+    empty = tmp_path / "empty.txt"
+    empty.write_text("# nothing\n\n")
+    result = _run("read", str(empty), "--task", "can")
+    assert result.returncode == 2 and "holds no corrections" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
