@@ -129,17 +129,13 @@ def label_episode(env: TaskEnv, episode, reference: str, scope: str, k: int,
         elif scope == "onset":
             start = int(onset) if onset >= 0 else int(stop) - k
             chosen.update(i for i in range(max(start, 0), int(stop)) if modes[i] == int(ActionMode.ROBOT))
+    from olaf.relabel import reference_actions
+
     actions = episode.actions.copy()
-    expert = reference_expert(env, reference)
-    restore(env, episode.states[0], episode.states[0], 0)
-    for i in range(len(episode)):
-        env.set_state(episode.states[i])
-        env.t = i
-        env._track_rest_height()
-        expert.sync()  # the plan expert in step along the trajectory, as the simulated user's shadow
-        action = expert.act()
-        if i in chosen:
-            actions[i] = action if how == "action" else nearest_candidate(episode.actions[i], action)
+    reference_expert(env, reference)  # a reference the task lacks ends the script in one line
+    # the expert in step along the trajectory, as the simulated user's shadow (the relabel rule "teacher")
+    for i, action in reference_actions(env, episode, chosen, reference).items():
+        actions[i] = action if how == "action" else nearest_candidate(episode.actions[i], action)
     return actions, len(chosen)
 
 

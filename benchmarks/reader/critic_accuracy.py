@@ -20,58 +20,59 @@ import json
 import time
 from pathlib import Path
 
+import numpy as np
+
 from olaf.critic.accuracy import evaluate_critic, load_queries, markdown
+from olaf.critic.scene import Scene
 from olaf.interact import InteractConfig, interact
 from olaf.pretrain import pretrain
 
 HELDOUT = Path(__file__).resolve().parents[2] / "tests" / "critic"
+EMPTY_SCENE = Scene(robot_pos=np.zeros(3), robot_yaw=0.0)
 
 
 def heldout(readers: list[str], heads: list[Path] | None = None) -> None:
-    import numpy as np
-
-    from olaf.critic.grounded import KeywordReader
-    from olaf.critic.scene import Scene
+    """The readers on the 2026-12-17 development sets (``[text, gripper, motion]``), each sentence
+    read at an empty scene (no object names: a "toward" can come only from the model's heads)."""
+    from olaf.critic.embedded import HEADS_PATH, EmbeddedReader, HeadsReader
+    from olaf.critic.readers import make_reader
 
     sets = {name: json.loads((HELDOUT / f"{name}.json").read_text())
             for name in ("heldout_v3", "heldout_v2", "heldout_v1")}
-    scene = Scene(robot_pos=np.zeros(3), robot_yaw=0.0)
-    print("\n### Hand-written held-out corrections (v3, v2: written apart from corpus and phrase book, v3 "
+    print("\n### The 2026-12-17 development sets (v3, v2: written apart from corpus and phrase book, v3 "
           "weighted to the gripper; v1: the first set, not apart)\n")
-    print("| set | reader | gripper | motion | both | s / correction |")
-    print("|---|---|---|---|---|---|")
-    from olaf.critic.embedded import HEADS_PATH
-
+    print("| set | reader | gripper | motion | both | read by the heads | s / correction |")
+    print("|---|---|---|---|---|---|---|")
     variants = [(name, path) for name in readers
-                for path in ((heads or [HEADS_PATH]) if name == "embedded" else [None])]
+                for path in ((heads or [HEADS_PATH]) if name in ("embedded", "heads") else [None])]
     for (set_name, rows), (name, path) in itertools.product(sets.items(), variants):
-        if name == "embedded":
-            from olaf.critic.embedded import EmbeddedReader, LanguageModel
-
-            LanguageModel.get()
-            reader = EmbeddedReader(path)
-            if heads:
-                name = f"embedded ({path.name})"
-        elif name == "keyword":
-            reader = KeywordReader()
+        if path is not None:
+            reader = (EmbeddedReader if name == "embedded" else HeadsReader)(path)
+            label = f"{name} ({path.name})" if heads else name
         else:
-            continue
+            reader, label = make_reader(name), name
+        reader.read("warm up", EMPTY_SCENE)  # a model's load apart from the timing
         start = time.perf_counter()
-        right = heldout_right(reader, rows, scene)
+        right = heldout_right(reader, rows, EMPTY_SCENE)
         seconds = (time.perf_counter() - start) / len(rows)
         g, m, b = (right[field].mean() for field in ("gripper", "motion", "both"))
-        print(f"| {set_name} ({len(rows)}) | {name} | {g:.1%} | {m:.1%} | {b:.1%} | {seconds:.3f} |")
+        print(f"| {set_name} ({len(rows)}) | {label} | {g:.1%} | {m:.1%} | {b:.1%} | {right['heads']} | "
+              f"{seconds:.3f} |")
 
 
 def heldout_right(reader, rows: list, scene) -> dict:
-    """Per held-out sentence ``(text, gripper, motion)``, whether ``reader`` got the gripper, the
-    motion and both right (boolean arrays, in the rows' order)."""
+    """Per development sentence ``(text, gripper, motion)``, whether ``reader`` got the gripper, the
+    motion and both right (boolean arrays, in the rows' order), and how many the heads read."""
     import numpy as np
 
-    intents = [reader.read(text, scene)[0] for text, _, _ in rows]
-    gripper = np.array([i.gripper == grip for i, (_, grip, _) in zip(intents, rows)])
-    motion = np.array([i.motion == move for i, (_, _, move) in zip(intents, rows)])
-    return {"gripper": gripper, "motion": motion, "both": gripper & motion}
+    from olaf.critic.sets import read_set
+
+    scored, _ = read_set(reader, [{"text": t, "task": "-", "gripper": g, "motion": m, "target": None}
+                                  for t, g, m in rows], {"-": scene})
+    gripper = np.array([r["gripper_ok"] for r in scored])
+    motion = np.array([r["motion_ok"] for r in scored])
+    return {"gripper": gripper, "motion": motion, "both": gripper & motion,
+            "heads": sum(r["read_by"] == "heads" for r in scored)}
 
 
 def main() -> None:
@@ -81,7 +82,8 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=160)
     parser.add_argument("--root", default="runs/pretrained")
     parser.add_argument("--out", default="runs/critic_bench")
-    parser.add_argument("--heldout-only", action="store_true", help="only the hand-written held-out sets")
+    parser.add_argument("--heldout-only", action="store_true",
+                        help="only the 2026-12-17 development sets (tests/critic/heldout_v1..v3.json)")
     parser.add_argument("--heads", nargs="+", type=Path, help="embedded heads files to compare (default: shipped)")
     parser.add_argument("--vague-rate", type=float, default=0.0, help="simulated user: share of vague corrections")
     parser.add_argument("--wrong-rate", type=float, default=0.0,

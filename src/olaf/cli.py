@@ -237,8 +237,7 @@ def _cmd_read(args: argparse.Namespace) -> int:
 
     from olaf.critic.readback import GRIP_WORDS, MOTION_WORDS
     from olaf.critic.readers import make_reader
-    from olaf.critic.scene import scene_of
-    from olaf.envs import make_env
+    from olaf.critic.sets import reset_scene
 
     if args.file == "-":
         lines = sys.stdin.read().splitlines()
@@ -250,12 +249,7 @@ def _cmd_read(args: argparse.Namespace) -> int:
     texts = [line.strip() for line in lines if line.strip() and not line.lstrip().startswith("#")]
     if not texts:
         raise OlafError(f"{args.file} holds no corrections (one per line; blank lines and # comments are skipped)")
-    env = make_env(args.task)
-    try:
-        env.reset(seed=0)
-        scene = scene_of(env)
-    finally:
-        env.close()
+    scene = reset_scene(args.task)
     reader = make_reader(args.reader)
     seconds = 0.0
     print("| correction | motion | gripper | read by | s |\n|---|---|---|---|---|")

@@ -179,14 +179,19 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
     rows = {"step": [], "status": [], "candidate": [], "grip": [], "steps": [], "error": [], "intent": [],
             "critic": [], "flags": []}
     counts = {"stops": 0, "relabeled": 0, "failed_stops": 0, "failed_steps": 0, "flagged": 0}
-    for j, stop in enumerate(stops):
-        steps = pre_intervention_steps(episode.action_modes, stop["step"], k)
+    windows = [pre_intervention_steps(episode.action_modes, stop["step"], k) for stop in stops]
+    # the teacher rule: the reference's actions on every window, from one replay of the episode
+    teacher = (reference_actions(env, episode, {i for w in windows for i in w}, config.reference)
+               if config.rule == "teacher" else {})
+    for j, (stop, steps) in enumerate(zip(stops, windows, strict=True)):
         correction = stop["text"] if config.feedback else ""
         flags = instruction_cues(correction)
         decisions: dict[int, Decision] = {}
         refused = _refusal(correction)
         if refused:  # a correction no entry point would have taken (a dataset from elsewhere): a failed relabel
             decisions = {i: Decision(False, error=refused) for i in steps}
+        elif config.rule == "teacher":  # the reference's own action: no critic is asked
+            decisions = {i: Decision(True, audit={"intent": None, "rule": "teacher"}) for i in steps}
         elif config.mode == "basic" or not steps:
             query = stop_query(env, episode, stop, k, correction)
             decision = critic.decide(query)
@@ -197,11 +202,9 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
                 query = query_at(env, episode.states[i], correction, episode.actions[i], stop["kind"], stop["intent"])
                 decisions[i] = critic.decide(query)
                 _log(audit, name, j, i, query, decisions[i], flags)
+        ruled = teacher  # a full action per step, where the rule gives one
         if config.rule == "grounded" and steps:
-            decisions = _grounded(env, episode, steps, decisions, config.other)
-        elif config.rule == "teacher" and steps:
-            wanted = _teacher_actions(env, episode, steps, config.reference)
-            decisions = {i: Decision(True, audit={"intent": None, "grounded_action": wanted[i]}) for i in steps}
+            decisions, ruled = _grounded(env, episode, steps, decisions, config.other)
         failed = [i for i in steps if not decisions[i].ok]
         for i in steps:
             d = decisions[i]
@@ -209,13 +212,11 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
                 status[i] = int(RelabelStatus.FAILED)
                 continue
             base = episode.actions[steps[-1] if config.window == "stop" else i]  # "stop": the query's original
-            if config.rule in ("grounded", "teacher"):
-                actions[i] = d.audit["grounded_action"]
-                status[i] = int(RelabelStatus.RELABELED)
-                candidate[i] = -1
+            status[i] = int(RelabelStatus.RELABELED)
+            if config.rule != "paper":
+                actions[i] = ruled[i]
                 continue
             actions[i] = proposal.apply(base, d.index, d.grip, d.action_ints)
-            status[i] = int(RelabelStatus.RELABELED)
             candidate[i] = -1 if d.index is None else d.index
         first = decisions[steps[0]] if steps else None
         rows["step"].append(stop["step"])
@@ -251,47 +252,48 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
 
 
 def _grounded(env: TaskEnv, episode: Episode, steps: list[int], decisions: dict[int, Decision],
-              other: str) -> dict[int, Decision]:
-    """Each window step's decision with its grounded action (``audit["grounded_action"]``): the
-    reader's intent grounded in the step's scene rebuilt from its state text alone."""
-    from dataclasses import replace as copy
-
+              other: str) -> tuple[dict[int, Decision], dict[int, np.ndarray]]:
+    """The window's decisions (a step the rule cannot ground becomes a failed one) and each grounded
+    step's action: the reader's intent grounded in the step's scene rebuilt from its state text alone."""
     from olaf.critic.ground import grounded_action
     from olaf.critic.intent import Intent
     from olaf.critic.scene import text_only_scene
 
-    def scene_at(i: int):
+    scenes = {}
+    for i in steps:
         env.set_state(episode.states[i])
-        return text_only_scene(env.name, env.state_text())
-
-    anchor, end = scene_at(steps[0]), scene_at(steps[-1])
-    out = {}
+        scenes[i] = text_only_scene(env.name, env.state_text())
+    anchor, end = scenes[steps[0]], scenes[steps[-1]]
+    out, actions = dict(decisions), {}
     for i in steps:
         d = decisions[i]
-        intent = (d.audit or {}).get("intent") if d.ok else None
-        if not d.ok or not isinstance(intent, dict):
-            out[i] = d if not d.ok else Decision(False, error="the grounded rule needs the reader's intent",
-                                                 audit=d.audit)
+        if not d.ok:
             continue
-        action = grounded_action(Intent(**intent), scene_at(i), anchor, episode.actions[i], other, end)
+        intent = (d.audit or {}).get("intent")
+        if not isinstance(intent, dict):
+            out[i] = Decision(False, error="the grounded rule needs the reader's intent", audit=d.audit)
+            continue
+        action = grounded_action(Intent(**intent), scenes[i], anchor, episode.actions[i], other, end)
         if action is None:
             out[i] = Decision(False, error="the state text gives nothing to ground the intent in", audit=d.audit)
         else:
-            out[i] = copy(d, audit={**d.audit, "grounded_action": action})
-    return out
+            actions[i] = action
+    return out, actions
 
 
-def _teacher_actions(env: TaskEnv, episode: Episode, steps: list[int], reference: str) -> dict[int, np.ndarray]:
+def reference_actions(env: TaskEnv, episode: Episode, steps: set[int], reference: str) -> dict[int, np.ndarray]:
     """The reference expert's action at each of ``steps``, the expert kept in step along the
-    episode's trajectory from its start, as the simulated user keeps its reference."""
+    episode's trajectory from its start, as the simulated user keeps its reference (one replay)."""
     from olaf.envs import make_expert
 
+    if not steps:
+        return {}
     expert = make_expert(env, seed=0, reference=reference)
     env.set_state(episode.states[0])
     env.t = 0
     env._track_rest_height()  # the object's resting height, from the episode's first state
     wanted = {}
-    for i in range(steps[-1] + 1):
+    for i in range(max(steps) + 1):
         env.set_state(episode.states[i])
         env.t = i
         env._track_rest_height()

@@ -44,12 +44,12 @@ SHORTHANDS = {
     "anti-clockwise": "counterclockwise", "counter-clockwise": "counterclockwise", "fwd": "forward",
     "fwds": "forward", "bwd": "backward", "bkwd": "backward", "bck": "back", "lft": "left", "rt": "right",
     "rgt": "right", "dn": "down", "n": "and", "&": "and", "w": "with", "w/": "with", "u": "you", "r": "are",
-    "lil": "little", "bit": "bit", "abit": "a bit", "alil": "a little", "tad": "bit", "smidge": "bit",
+    "lil": "little", "abit": "a bit", "alil": "a little", "tad": "bit", "smidge": "bit",
     "dont": "don't", "doesnt": "doesn't", "didnt": "didn't", "cant": "can't", "wont": "won't", "youre": "you're",
     "youve": "you've", "thats": "that's", "theres": "there's", "im": "i'm", "ive": "i've", "ya": "you",
     "gonna": "going to", "wanna": "want to", "gotta": "have to", "pls": "please", "plz": "please",
     "thx": "thanks", "rite": "right", "write": "right", "foreword": "forward", "clothes": "close", "wright": "right",
-    "rihgt": "right", "teh": "the", "hte": "the", "ok": "okay", "k": "okay", "cm": "cm", "mm": "mm", "lwo": "low",
+    "rihgt": "right", "teh": "the", "hte": "the", "ok": "okay", "k": "okay", "lwo": "low",
     "uo": "up",
     "upwards": "upward", "downwards": "downward", "forwards": "forward", "backwards": "backward",
     "leftwards": "left", "rightwards": "right", "leftward": "left", "rightward": "right",
@@ -57,7 +57,7 @@ SHORTHANDS = {
 }
 FILLERS = {"um", "umm", "uh", "uhh", "uhm", "er", "erm", "hmm", "hm", "like", "okay", "alright", "yeah", "yep",
            "hey", "please", "just", "well", "oh", "ugh", "whoa", "oops", "now", "thanks", "robot", "buddy",
-           "dude", "man", "sir", "kindly", "basically", "actually_filler"}
+           "dude", "man", "sir", "kindly", "basically"}
 TWO_WORD_FILLERS = (("you", "know"), ("i", "guess"), ("i", "think"), ("sort", "of"), ("kind", "of"),
                     ("all", "right"))
 
@@ -191,8 +191,18 @@ NOT_WORDS = {"lest", "lef", "rigt", "dow", "ope", "clos", "grap", "rotat", "cont
              "opn", "bak", "bakc", "fwrd", "foward", "upp", "dwn", "lefft", "rite"}
 
 
+@lru_cache(maxsize=1)
 def _phrases() -> dict[tuple[str, ...], str]:
     return {tuple(p.split()): m for m, phrases in DIRECTION_PHRASES.items() for p in phrases}
+
+
+@lru_cache(maxsize=1)
+def _longest_first() -> tuple[list, list, list, list]:
+    """The phrase tables, longest first (matched that way): directions, relative states,
+    correction markers, stay phrases."""
+    return (sorted(_phrases(), key=len, reverse=True), sorted(RELATIVE_STATES, key=len, reverse=True),
+            sorted(CORRECTION_MARKERS, key=len, reverse=True),
+            [p.split() for p in sorted(STAY_PHRASES, key=lambda p: -len(p.split()))])
 
 
 @lru_cache(maxsize=1)
@@ -375,8 +385,7 @@ def clauses(words: list[str]) -> list[Clause]:
     i = 0
     while i < len(words):
         w = words[i]
-        hit = next((m for m in sorted(CORRECTION_MARKERS, key=len, reverse=True)
-                    if tuple(words[i:i + len(m)]) == m), None)
+        hit = next((m for m in _longest_first()[2] if tuple(words[i:i + len(m)]) == m), None)
         if w == ",":
             if current:  # a comma right after a marker ("no, sorry, down") keeps it
                 close()
@@ -428,14 +437,6 @@ def _is_state(words: list[str]) -> bool:
     return False
 
 
-def _match(words: list[str], i: int, phrases: list[str]) -> str | None:
-    for phrase in sorted(phrases, key=lambda p: -len(p.split())):
-        parts = phrase.split()
-        if words[i:i + len(parts)] == parts:
-            return phrase
-    return None
-
-
 def _negated(words: list[str], i: int, window: int = 3) -> bool:
     before = words[max(0, i - window):i]
     if not before:
@@ -461,7 +462,7 @@ def _directions(clause: Clause, index: int, nouns: list[str]) -> list[Candidate]
     words = clause.words
     out: list[Candidate] = []
     phrases = _phrases()
-    ordered = sorted(phrases, key=lambda p: -len(p))
+    ordered, relative_states, _, stays = _longest_first()
     i = 0
     rotate_clause = any(w in ROTATE_WORDS for w in words) or any(
         " ".join(words[j:j + 2]) in ALIGN_PHRASES or " ".join(words[j:j + 3]) in ALIGN_PHRASES
@@ -472,8 +473,7 @@ def _directions(clause: Clause, index: int, nouns: list[str]) -> list[Candidate]
 
     while i < len(words):
         # relative states: "too high", "scraping the table", "stopping short"
-        rel = next((k for k in sorted(RELATIVE_STATES, key=len, reverse=True) if tuple(words[i:i + len(k)]) == k),
-                   None)
+        rel = next((k for k in relative_states if tuple(words[i:i + len(k)]) == k), None)
         if rel and not _negated(words, i, 1):
             add(RELATIVE_STATES[rel], "relative")
             i += len(rel)
@@ -546,8 +546,8 @@ def _directions(clause: Clause, index: int, nouns: list[str]) -> list[Candidate]
         target = _goal(words, nouns)
         if target:
             add("toward:" + target, "goal")
-    for phrase in sorted(STAY_PHRASES, key=lambda p: -len(p.split())):
-        parts = phrase.split()
+    for parts in stays:
+        phrase = " ".join(parts)
         for j in range(len(words)):
             if words[j:j + len(parts)] == parts:
                 nxt = words[j + len(parts)] if j + len(parts) < len(words) else ""
@@ -609,7 +609,6 @@ DEFERRALS = (("hold", "off"), ("wait", "with"), ("too", "early"), ("too", "soon"
 # the object was lost: to take it again the gripper must open first
 LOST = {"dropped", "drop", "lost", "fell", "slipped", "slip", "fallen", "dropping"}
 AGAIN = {"again", "retrieve", "regrasp", "re-grasp"}
-# "pick the can back up"
 
 
 def _deferred(words: list[str], i: int) -> bool:
@@ -724,11 +723,9 @@ def parse(text: str, scene: Scene) -> tuple[Intent, dict]:
         later = [c for c in live if c.overrides]
         pool = [c for c in live if c.clause == later[-1].clause] if later else live
         main = [c for c in pool if not c.purpose] or pool
-        order = ("direction", "relative", "rotate", "goal", "stay")
-        for kind in order:
-            hits = [c for c in main if c.kind == kind]
-            if kind in ("direction", "relative"):
-                hits = [c for c in main if c.kind in ("direction", "relative")]
+        # a direction (named or relative) first, then a turn, a goal, a stay; the first of its kind
+        for kinds in (("direction", "relative"), ("rotate",), ("goal",), ("stay",)):
+            hits = [c for c in main if c.kind in kinds]
             if hits:
                 pick = hits[0]
                 how = pick.kind
