@@ -1,6 +1,6 @@
 """How much a cell's test success depends on its training seed, per training recipe.
 
-    .venv/bin/python benchmarks/development/recipe_spread.py FOLDER [--write]
+    .venv/bin/python benchmarks/development/recipe_spread.py FOLDER [--write] [--base-folder F --base-method M]
 
 FOLDER is an experiment folder (or its archive) whose cells ran several training runs on the same
 data (``retrain.train_runs`` > 1), each scored on the same test rollouts. Prints, per task and
@@ -22,6 +22,7 @@ import numpy as np
 from olaf.experiments.report import collect_results, open_report
 from olaf.files import write_json
 from olaf.policies.recipe import DEFAULT_RECIPE
+from olaf.stats import paired_bootstrap
 
 
 def spread_rows(folder: Path) -> list[dict]:
@@ -51,6 +52,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("folder", type=Path)
     parser.add_argument("--write", action="store_true", help="write FOLDER/spread.json")
+    parser.add_argument("--base-folder", type=Path, help="the folder of the cell the others are paired against "
+                        "(default: FOLDER; the same pipeline seed and test rollouts)")
+    parser.add_argument("--base-method", help="that cell's method (default: the first)")
     args = parser.parse_args()
     rows = spread_rows(args.folder)
     print("| task | seed | method | recipe | test success per run (%) | mean | std | range | floor | bound | "
@@ -67,9 +71,33 @@ def main() -> None:
         print(f"| {row['task']} | {row['seed']} | {row['method']} | {row['recipe_name']} | {per_run} | {mean:.1f} "
               f"| {std:.1f} | {values.min():.0f}-{values.max():.0f} | {floor:.1f} "
               f"| {bound:.1f}{' (met)' if std <= bound else ''} | {adds:.1f} |")
+    base_folder = args.base_folder or args.folder
+    base = _cells(base_folder)
+    first = next(iter(base))
+    base_key = first if args.base_method is None else (first[0], args.base_method)
+    if base_key not in base:
+        raise SystemExit(f"{base_folder} has no cell {base_key[1]!r}")
+    print(f"\nMinus {base_key[1]} ({base_folder}), paired by test rollout (each rollout's success averaged "
+          "over the runs; bootstrap 95% over rollouts):\n\n| method | difference (points) |\n|---|---|")
+    for key, cell in _cells(args.folder).items():
+        if key == base_key and base_folder == args.folder:
+            continue
+        other = base[(key[0], base_key[1])]
+        if cell["test_seed"] != other["test_seed"] or len(cell["test_outcomes"]) != len(other["test_outcomes"]):
+            raise SystemExit(f"{key[1]} and {base_key[1]} were not scored on the same test rollouts")
+        d = paired_bootstrap(np.array([cell["test_outcomes"]]), np.array([other["test_outcomes"]]))
+        print(f"| {key[1]} | {d.mean:+.1f} [{d.low:+.1f}, {d.high:+.1f}] |")
     if args.write:
         write_json(args.folder / "spread.json", rows)
         print(f"\nwrote {args.folder / 'spread.json'}")
+
+
+def _cells(folder: Path) -> dict[tuple[tuple[str, int], str], dict]:
+    """((task, seed), method) -> the cell's results, in the config's order."""
+    config, layout = open_report(folder)
+    results = collect_results(config, layout)
+    return {((c["task"], c["seed"]), c["method"]): c
+            for m in config.methods for c in results["cells"] if c["method"] == m.name}
 
 
 if __name__ == "__main__":
