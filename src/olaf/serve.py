@@ -481,13 +481,15 @@ def serve(config: ServeConfig, ready: threading.Event | None = None) -> None:
         raise OlafError(session.error)
     httpd.RequestHandlerClass = make_handler(session, token)
     url = f"http://{config.host}:{httpd.server_address[1]}/"
-    print(f"olaf serve: {url}{'?token=...' if token else ''}  (Ctrl-C to stop; episodes go to {session.out})",
-          flush=True)
-    if ready is not None:
-        ready.server = httpd  # type: ignore[attr-defined]
-        ready.set()
     try:
-        with stop_on_sigterm():  # SIGTERM ends the session as Ctrl-C does: the episodes are folded and reported
+        # SIGTERM ends the session as Ctrl-C does: the episodes are folded and reported. The handler is
+        # in place before the address is printed, so a signal sent as soon as it is read is caught.
+        with stop_on_sigterm():
+            print(f"olaf serve: {url}{'?token=...' if token else ''}  (Ctrl-C to stop; episodes go to {session.out})",
+                  flush=True)
+            if ready is not None:
+                ready.server = httpd  # type: ignore[attr-defined]
+                ready.set()
             httpd.serve_forever()
     except (KeyboardInterrupt, Terminated):
         pass
