@@ -6,7 +6,8 @@ In a finished experiment folder with a ``teacher`` relabeling (the reference exp
 each window step), for every other relabeling of the same interactions: over the steps both
 relabeled, the mean translation distance to the teacher's action before (the policy's) and after
 the relabel, the share of that distance the relabel removes, and the cosine between the relabel's
-change and the change the teacher would make (1: the same direction). Reads the folder only.
+change and the change the teacher would make (1: the same direction), and the share of those steps whose gripper
+command (open or closed) is the teacher's, before and after. Reads the folder only.
 """
 
 from __future__ import annotations
@@ -35,17 +36,20 @@ def main() -> None:
     if not teachers:
         raise SystemExit(f"{here}: no teacher relabeling")
     teacher = load(teachers[0])
-    print("| relabeling | steps | distance before | after | removed | cosine with the teacher's change |")
-    print("|---|---|---|---|---|---|")
+    print("| relabeling | steps | distance before | after | removed | cosine with the teacher's change "
+          "| gripper as the teacher's: before | after |")
+    print("|---|---|---|---|---|---|---|---|")
     for path in sorted(here.glob("*__relabel_*.hdf5")):
         if path == teachers[0]:
             continue
         mine = load(path)
-        before, after, cosines = [], [], []
+        before, after, cosines, grip_before, grip_after = [], [], [], [], []
         for name, (actions, original, status) in mine.items():
             wanted, _, t_status = teacher[name]
             both = (status == 1) & (t_status == 1)
             a, o, w = actions[both, :3], original[both, :3], wanted[both, :3]
+            grip_before += list((original[both, 6] > 0) == (wanted[both, 6] > 0))
+            grip_after += list((actions[both, 6] > 0) == (wanted[both, 6] > 0))
             before += list(np.linalg.norm(o - w, axis=1))
             after += list(np.linalg.norm(a - w, axis=1))
             change, need = a - o, w - o
@@ -54,7 +58,8 @@ def main() -> None:
             cosines += list((change[ok] * need[ok]).sum(1) / norms[ok])
         b, a = np.mean(before), np.mean(after)
         key = path.name.split("__relabel_")[1].removesuffix(".hdf5")
-        print(f"| {key} | {len(before)} | {b:.2f} | {a:.2f} | {(b - a) / b:.0%} | {np.mean(cosines):+.2f} |")
+        print(f"| {key} | {len(before)} | {b:.2f} | {a:.2f} | {(b - a) / b:.0%} | {np.mean(cosines):+.2f} "
+              f"| {np.mean(grip_before):.0%} | {np.mean(grip_after):.0%} |")
 
 
 if __name__ == "__main__":

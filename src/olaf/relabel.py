@@ -55,11 +55,12 @@ WINDOWS = ("each", "stop")
 RULES = ("paper", "grounded", "teacher")
 # The order a results key names the settings in (olaf.experiments); every field is listed.
 _KEY_ORDER = ("critic", "proposal", "mode", "scale", "feedback", "k", "window", "protocol", "temperature", "rule",
-              "other", "reference")
+              "other", "gripper", "reference")
 _KEY_ALWAYS = ("critic", "proposal", "mode", "scale")
 _KEY_TOKENS = {"critic": str, "proposal": lambda v: v.replace("+", "_"), "mode": str, "scale": lambda v: f"s{v:g}",
                "feedback": lambda v: "nofb", "k": lambda v: f"k{v}", "window": lambda v: f"win{v}", "protocol": str,
                "temperature": lambda v: f"t{v:g}", "rule": str, "other": lambda v: f"other{v}",
+               "gripper": lambda v: f"grip{v}",
                "reference": lambda v: f"ref{v}"}
 
 
@@ -88,6 +89,9 @@ class RelabelConfig:
     rule: str = "paper"
     reference: str = "teacher"  # the "teacher" rule's expert: "teacher" (Markov) or "plan"
     other: str = "hold"  # the grounded rule's axes the correction does not name (olaf.critic.ground.OTHER_AXES)
+    # the grounded rule's gripper where the words name none: "keep" (the policy's) or "scene" (closed where
+    # the text shows the robot holding the object or at it; olaf.critic.ground.GRIPPER_RULES)
+    gripper: str = "keep"
 
     def __post_init__(self) -> None:
         if self.critic is not None:
@@ -104,11 +108,14 @@ class RelabelConfig:
             raise OlafError(f"unknown window {self.window!r}; known: {', '.join(WINDOWS)}")
         if self.rule not in RULES:
             raise OlafError(f"unknown relabel rule {self.rule!r}; known: {', '.join(RULES)}")
-        from olaf.critic.ground import OTHER_AXES
+        from olaf.critic.ground import GRIPPER_RULES, OTHER_AXES
 
         if self.other not in OTHER_AXES:
             raise OlafError(f"unknown setting other {self.other!r} for the grounded rule; "
                             f"known: {', '.join(OTHER_AXES)}")
+        if self.gripper not in GRIPPER_RULES:
+            raise OlafError(f"unknown setting gripper {self.gripper!r} for the grounded rule; "
+                            f"known: {', '.join(GRIPPER_RULES)}")
         if self.rule == "grounded" and self.critic is not None and critic_traits(self.critic).writes_actions:
             raise OlafError(f"the grounded rule grounds a reader's intent; the {self.critic} critic writes actions "
                             "(use embedded, keyword or oracle)")
@@ -204,7 +211,7 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
                 _log(audit, name, j, i, query, decisions[i], flags)
         ruled = teacher  # a full action per step, where the rule gives one
         if config.rule == "grounded" and steps:
-            decisions, ruled = _grounded(env, episode, steps, decisions, config.other)
+            decisions, ruled = _grounded(env, episode, steps, decisions, config.other, config.gripper)
         failed = [i for i in steps if not decisions[i].ok]
         for i in steps:
             d = decisions[i]
@@ -252,7 +259,7 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
 
 
 def _grounded(env: TaskEnv, episode: Episode, steps: list[int], decisions: dict[int, Decision],
-              other: str) -> tuple[dict[int, Decision], dict[int, np.ndarray]]:
+              other: str, gripper: str = "keep") -> tuple[dict[int, Decision], dict[int, np.ndarray]]:
     """The window's decisions (a step the rule cannot ground becomes a failed one) and each grounded
     step's action: the reader's intent grounded in the step's scene rebuilt from its state text alone."""
     from olaf.critic.ground import grounded_action
@@ -273,7 +280,7 @@ def _grounded(env: TaskEnv, episode: Episode, steps: list[int], decisions: dict[
         if not isinstance(intent, dict):
             out[i] = Decision(False, error="the grounded rule needs the reader's intent", audit=d.audit)
             continue
-        action = grounded_action(Intent(**intent), scenes[i], anchor, episode.actions[i], other, end)
+        action = grounded_action(Intent(**intent), scenes[i], anchor, episode.actions[i], other, end, gripper)
         if action is None:
             out[i] = Decision(False, error="the state text gives nothing to ground the intent in", audit=d.audit)
         else:

@@ -63,8 +63,24 @@ def test_the_gripper_follows_the_intent() -> None:
     assert grounded_action(Intent("open", "up"), scene, scene, ORIGINAL)[6] == -1.0
 
 
+def test_the_scene_gripper_closes_where_the_text_shows_the_robot_at_the_object() -> None:
+    closing = ORIGINAL.copy()
+    closing[6] = 1.0  # the policy closes, far from the can
+    far, at = _scene((2, -25, 89)), _scene((3, -15, 86))  # at: on the can sideways, 2 cm above its position
+    assert grounded_action(Intent("keep", "left"), far, far, closing, gripper="scene")[6] == -1.0
+    assert grounded_action(Intent("keep", "left"), far, far, closing, gripper="keep")[6] == 1.0
+    assert grounded_action(Intent("keep", "down"), at, at, ORIGINAL, gripper="scene")[6] == 1.0
+    held = _scene((3, -15, 95))
+    held.holding = True
+    assert grounded_action(Intent("keep", "up"), held, held, ORIGINAL, gripper="scene")[6] == 1.0
+    assert grounded_action(Intent("open", "up"), held, held, ORIGINAL, gripper="scene")[6] == -1.0  # words win
+    with pytest.raises(ValueError, match="gripper must be one of"):
+        grounded_action(Intent("keep", "up"), held, held, ORIGINAL, gripper="teacher")
+
+
+@pytest.mark.parametrize("gripper", ["keep", "scene"])
 def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_path: Path,
-                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+                                                    monkeypatch: pytest.MonkeyPatch, gripper: str) -> None:
     """Relabels from scenes rebuilt from each step's state text alone equal the pipeline's, and the
     pipeline's grounding step never asks the simulator for its stage or a reference expert."""
     import json
@@ -73,18 +89,19 @@ def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_
 
     real = relabel_module._grounded
 
-    def guarded(env, episode, steps, decisions, other):
+    def guarded(env, episode, steps, decisions, *settings):
         def refuse(*args, **kwargs):
             raise AssertionError("the grounded rule asked the simulator for what the text does not carry")
         env.stage = env.expert_action = refuse  # instance attributes shadow the methods while it grounds
         try:
-            return real(env, episode, steps, decisions, other)
+            return real(env, episode, steps, decisions, *settings)
         finally:
             del env.stage, env.expert_action
 
     monkeypatch.setattr(relabel_module, "_grounded", guarded)
     out = tmp_path / "grounded.hdf5"
-    summary = relabel(can_interactions, out, RelabelConfig(critic="oracle", rule="grounded"), progress=False,
+    summary = relabel(can_interactions, out, RelabelConfig(critic="oracle", rule="grounded", gripper=gripper),
+                      progress=False,
                       cache_dir=None)
     monkeypatch.undo()
     assert summary.stops >= 1 and summary.relabeled_steps > 0
@@ -108,7 +125,8 @@ def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_
                 anchor, end = text_only_scene("can", texts[window[0]]), text_only_scene("can", texts[window[-1]])
                 for i in window:
                     again = grounded_action(Intent(**json.loads(intent)), text_only_scene("can", texts[i]), anchor,
-                                            episode.extras["relabel_original_actions"][i], end=end)
+                                            episode.extras["relabel_original_actions"][i], end=end,
+                                            gripper=gripper)
                     assert np.allclose(again, episode.actions[i])
                     checked += 1
     finally:

@@ -21,7 +21,10 @@ machine or any simulator state the text does not carry.
   No motion named ("don't close yet") is "toward the stage's object".
 - A turn: the yaw toward the named (or stage's) object's angle, at the demos' yaw speed;
   clockwise / counterclockwise at that speed.
-- The gripper: the intent's command; "keep" keeps the policy's.
+- The gripper: the intent's command. Where the words name none ("keep"), ``gripper`` decides:
+  ``keep`` the policy's own command, or ``scene``: closed where the text shows the robot holding
+  the object or at it (within ``GRASP_XY_CM`` sideways and ``GRASP_ABOVE_CM`` above its position,
+  where Can's scripted demos close), open elsewhere.
 
 Speeds are the demos' (``SPEED``: the median dominant-axis |action| of Can's scripted demos,
 ``YAW_SPEED`` the median |yaw action| where the demos turn); within ``SLOW_CM`` of a goal the command
@@ -41,6 +44,11 @@ YAW_SPEED = 0.25  # median |yaw action| over the demo steps that turn (the same 
 SLOW_CM = 3.0  # a goal nearer than this: the command shrinks linearly to 0
 DISPLACEMENT_CM = 5.0  # how far a direction asks to go from where the window began, with no object that way
 OTHER_AXES = ("hold", "original", "zero", "object")
+GRIPPER_RULES = ("keep", "scene")
+# Where Can's scripted demos first close, over the stage's object in the state text (20 demos, dev seed 93):
+# sideways 0.9 / 1.4 / 3.2 cm (10th / 50th / 90th percentile), 0 to 3 cm above it
+GRASP_XY_CM = 1.5
+GRASP_ABOVE_CM = 3.0
 AXES = {"x": 0, "y": 1, "z": 2}
 
 
@@ -77,16 +85,35 @@ def _toward(scene: Scene, name: str | None) -> np.ndarray | None:
     return _servo(delta)
 
 
+def at_object(scene: Scene) -> bool:
+    """Whether the text shows the gripper where the demos close on the stage's object."""
+    key = scene.landmark(scene.stage_target)
+    if key is None:
+        return False
+    offset = scene.landmarks[key].astype(np.float64) - scene.robot_pos.astype(np.float64)
+    return float(np.linalg.norm(offset[:2])) < GRASP_XY_CM and -GRASP_ABOVE_CM <= offset[2] <= 0.5
+
+
+def scene_gripper(scene: Scene) -> float:
+    """The gripper the text asks for when the words name none: closed holding or at the object."""
+    return 1.0 if scene.holding or at_object(scene) else -1.0
+
+
 def grounded_action(intent: Intent, scene: Scene, anchor: Scene, original: np.ndarray,
-                    other: str = "hold", end: Scene | None = None) -> np.ndarray | None:
+                    other: str = "hold", end: Scene | None = None, gripper: str = "keep") -> np.ndarray | None:
     """The relabeled 7-D action for a window step whose text scene is ``scene`` (``anchor``: the
     window's first step's, ``end`` its last step's; None: ``scene``), or None where the text gives
     nothing to ground the intent in (no such object, no angle to turn toward)."""
     if other not in OTHER_AXES:
         raise ValueError(f"other must be one of {OTHER_AXES}, got {other!r}")
+    if gripper not in GRIPPER_RULES:
+        raise ValueError(f"gripper must be one of {GRIPPER_RULES}, got {gripper!r}")
     original = np.asarray(original, dtype=np.float64)
     action = original.copy()
-    action[6] = gripper_value(intent.gripper, original)
+    if intent.gripper == "keep" and gripper == "scene":
+        action[6] = scene_gripper(scene)
+    else:
+        action[6] = gripper_value(intent.gripper, original)
     here, start = scene.robot_pos.astype(np.float64), anchor.robot_pos.astype(np.float64)
 
     def others(named: set[int]) -> None:
