@@ -5,7 +5,11 @@
 Prints, over every demo step: the percentiles of the dominant translation component |a| (the
 grounded rule's ``SPEED`` is its median on Can's demos, 0.79 on 2026-12-19, pipeline seed 93's
 ``pretrain/demos.hdf5``), the share of steps each axis dominates and its median, and the median
-|yaw action| where the demos turn (``YAW_SPEED``, 0.25).
+|yaw action| where the demos turn (``YAW_SPEED``, 0.25). With ``--task``, also where each demo first
+closes the gripper, over the stage's object in the state text as the grounded rule sees it
+(``text_only_scene``): its sideways distance and its height above the object's position, in cm
+(``GRASP_XY_CM`` 1.5 and ``GRASP_ABOVE_CM`` 3 on Can: sideways median 1.4, height 0 to 3 from the
+10th to the 90th percentile).
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from olaf.data.hdf5 import episode_names, open_dataset, read_episode
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("demos", nargs="+")
+    parser.add_argument("--task", default=None, help="also where the demos first close, from the state text")
     args = parser.parse_args()
     for path in args.demos:
         with open_dataset(path) as f:
@@ -35,6 +40,37 @@ def main() -> None:
             print(f"  {name}: dominant on {rows.mean():.0%} of steps, median |a| {median:.2f}")
         turning = np.abs(actions[:, 5]) > 0.05
         print(f"  yaw: {turning.mean():.0%} of steps turn, median |a| {np.median(np.abs(actions[turning, 5])):.2f}")
+        if args.task:
+            first_close(path, args.task)
+
+
+def first_close(path: str, task: str) -> None:
+    from olaf.critic.scene import text_only_scene
+    from olaf.envs import make_env
+
+    env = make_env(task)
+    sideways, above = [], []
+    try:
+        with open_dataset(path) as f:
+            for name in episode_names(f):
+                episode = read_episode(f["data"][name])
+                closing = np.flatnonzero(episode.actions[:, 6] > 0)
+                if not len(closing):
+                    continue
+                env.set_state(episode.states[closing[0]])
+                scene = text_only_scene(task, env.state_text())
+                key = scene.landmark(scene.stage_target)
+                if key is None:
+                    continue
+                offset = scene.landmarks[key] - scene.robot_pos
+                sideways.append(float(np.linalg.norm(offset[:2])))
+                above.append(float(-offset[2]))
+    finally:
+        env.close()
+    print(f"  first close ({len(sideways)} demos), over the stage's object in the state text, cm, "
+          "percentiles 10/50/90:")
+    print("    sideways", np.percentile(sideways, [10, 50, 90]).round(1),
+          " above", np.percentile(above, [10, 50, 90]).round(1))
 
 
 if __name__ == "__main__":

@@ -45,8 +45,10 @@ SLOW_CM = 3.0  # a goal nearer than this: the command shrinks linearly to 0
 DISPLACEMENT_CM = 5.0  # how far a direction asks to go from where the window began, with no object that way
 OTHER_AXES = ("hold", "original", "zero", "object")
 GRIPPER_RULES = ("keep", "scene")
-# Where Can's scripted demos first close, over the stage's object in the state text (20 demos, dev seed 93):
-# sideways 0.9 / 1.4 / 3.2 cm (10th / 50th / 90th percentile), 0 to 3 cm above it
+# Where Can's scripted demos first close, over the stage's object in the state text (20 demos, development
+# seed 93; benchmarks/development/demo_speed.py --task can): sideways 0.9 / 1.4 / 3.2 cm (10th / 50th / 90th
+# percentile), 0 to 3 cm above it. On that seed's window steps the scene gripper agrees with the teacher's
+# on 85% at 1.0 and 1.5 cm, 83% at 2 and 77% at 3.2 (the policy's own gripper: 66%)
 GRASP_XY_CM = 1.5
 GRASP_ABOVE_CM = 3.0
 AXES = {"x": 0, "y": 1, "z": 2}
