@@ -14,7 +14,9 @@ the first run's chosen checkpoint is rolled out again and must give the same out
 rollout (or the script stops: the scores would not pair). Results go to ``--out`` as a list of
 ``{"method", "run", "epoch", "chosen", "test_success_rate", "test_outcomes"}`` and are written after
 each checkpoint, so an interrupted run resumes. Prints, per method and epoch, the runs' rates, mean
-and std beside the validation choice's.
+and std beside the validation choice's, and the difference from it paired by test rollout (each
+rollout's success averaged over the runs; bootstrap 95% over the rollouts). With ``--table`` it only
+prints the table of an existing ``--out`` file.
 """
 
 from __future__ import annotations
@@ -42,7 +44,11 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--epochs", type=int, nargs="*", default=None,
                         help="score only these checkpoints (default: every one saved)")
+    parser.add_argument("--table", action="store_true", help="print the table of an existing --out file only")
     args = parser.parse_args()
+    if args.table:
+        print_table(json.loads(args.out.read_text()))
+        return
     config = load_saved_config(args.folder)
     n = config.retrain.test_n
     layout = Layout(args.folder)
@@ -88,8 +94,9 @@ def main() -> None:
 
 
 def print_table(rows: list[dict]) -> None:
-    print("| method | checkpoint | test success per run (%) | mean | std |")
-    print("|---|---|---|---|---|")
+    print("| method | checkpoint | test success per run (%) | mean | std | minus the validation choice |")
+    print("|---|---|---|---|---|---|")
+    rng = np.random.default_rng(0)
     for method in dict.fromkeys(r["method"] for r in rows):
         mine = [r for r in rows if r["method"] == method]
         runs = sorted({r["run"] for r in mine})
@@ -98,10 +105,15 @@ def print_table(rows: list[dict]) -> None:
             picked = [next((r for r in mine if r["run"] == j and r["epoch"] == epoch), None) for j in runs]
             if all(p is not None for p in picked):
                 cells[f"epoch {epoch}"] = picked
+        base = np.mean([p["test_outcomes"] for p in cells["chosen on validation"]], axis=0)
         for name, picked in cells.items():
             rates = np.array([100 * p["test_success_rate"] for p in picked])
+            diff = 100 * (np.mean([p["test_outcomes"] for p in picked], axis=0) - base)
+            boot = [diff[rng.integers(0, len(diff), len(diff))].mean() for _ in range(2000)]
+            low, high = np.percentile(boot, [2.5, 97.5])
+            paired = "-" if name.startswith("chosen") else f"{diff.mean():+.1f} [{low:+.1f}, {high:+.1f}]"
             print(f"| {method} | {name} | {' / '.join(f'{x:.0f}' for x in rates)} | {rates.mean():.1f} "
-                  f"| {rates.std(ddof=1):.1f} |")
+                  f"| {rates.std(ddof=1):.1f} | {paired} |")
 
 
 if __name__ == "__main__":
