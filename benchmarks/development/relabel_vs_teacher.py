@@ -7,7 +7,8 @@ each window step), for every other relabeling of the same interactions: over the
 relabeled, the mean translation distance to the teacher's action before (the policy's) and after
 the relabel, the share of that distance the relabel removes, and the cosine between the relabel's
 change and the change the teacher would make (1: the same direction), and the share of those steps whose gripper
-command (open or closed) is the teacher's, before and after. Reads the folder only.
+command (open or closed) is the teacher's, before and after, and the share where the teacher closes
+and the relabel leaves the gripper open. Reads the folder only.
 """
 
 from __future__ import annotations
@@ -37,19 +38,20 @@ def main() -> None:
         raise SystemExit(f"{here}: no teacher relabeling")
     teacher = load(teachers[0])
     print("| relabeling | steps | distance before | after | removed | cosine with the teacher's change "
-          "| gripper as the teacher's: before | after |")
-    print("|---|---|---|---|---|---|---|---|")
+          "| gripper as the teacher's: before | after | teacher closes, relabel open |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for path in sorted(here.glob("*__relabel_*.hdf5")):
         if path == teachers[0]:
             continue
         mine = load(path)
-        before, after, cosines, grip_before, grip_after = [], [], [], [], []
+        before, after, cosines, grip_before, grip_after, missed = [], [], [], [], [], []
         for name, (actions, original, status) in mine.items():
             wanted, _, t_status = teacher[name]
             both = (status == 1) & (t_status == 1)
             a, o, w = actions[both, :3], original[both, :3], wanted[both, :3]
             grip_before += list((original[both, 6] > 0) == (wanted[both, 6] > 0))
             grip_after += list((actions[both, 6] > 0) == (wanted[both, 6] > 0))
+            missed += list((wanted[both, 6] > 0) & (actions[both, 6] <= 0))
             before += list(np.linalg.norm(o - w, axis=1))
             after += list(np.linalg.norm(a - w, axis=1))
             change, need = a - o, w - o
@@ -59,7 +61,7 @@ def main() -> None:
         b, a = np.mean(before), np.mean(after)
         key = path.name.split("__relabel_")[1].removesuffix(".hdf5")
         print(f"| {key} | {len(before)} | {b:.2f} | {a:.2f} | {(b - a) / b:.0%} | {np.mean(cosines):+.2f} "
-              f"| {np.mean(grip_before):.0%} | {np.mean(grip_after):.0%} |")
+              f"| {np.mean(grip_before):.0%} | {np.mean(grip_after):.0%} | {np.mean(missed):.0%} |")
 
 
 if __name__ == "__main__":
