@@ -156,3 +156,31 @@ def test_every_spread_recomputes_from_its_archive() -> None:
     for folder in folders:
         stored = json.loads((folder / "spread.json").read_text())
         assert stored and module.spread_rows(folder) == stored, folder
+
+
+def test_every_checkpoint_score_pairs_with_its_archive() -> None:
+    """An archive's checkpoints.json (benchmarks/development/score_checkpoints.py: each training
+    run's other checkpoints scored on the cell's test rollouts) holds, for every run, the chosen
+    checkpoint exactly as the archive scored it, so the other scores pair with the archive's."""
+    files = sorted(RESULTS.glob("*/*/checkpoints.json"))
+    assert files, "no checkpoint scores under benchmarks/results/"
+    for path in files:
+        checked = 0
+        archive = path.parent.relative_to(ROOT).as_posix()
+        _, results = _archive(archive)
+        rows = json.loads(path.read_text())
+        for cell in results["cells"]:
+            mine = [r for r in rows if r["method"] == cell["method"]]
+            if not mine:
+                continue
+            runs = cell["train_runs"]
+            assert len({r["run"] for r in mine}) == len(runs), f"{path}: {cell['method']} misses runs"
+            for run in runs:
+                chosen = [r for r in mine if r["run"] == run["run"] and r["chosen"]]
+                assert len(chosen) == 1, f"{path}: {cell['method']} run {run['run']} has no chosen checkpoint"
+                assert chosen[0]["epoch"] == run["selected_epoch"], f"{path}: {cell['method']} run {run['run']}"
+                assert chosen[0]["test_outcomes"] == run["test_outcomes"], f"{path}: {cell['method']} run {run['run']}"
+                for row in mine:
+                    assert len(row["test_outcomes"]) == len(run["test_outcomes"]), f"{path}: {row['epoch']}"
+                checked += 1
+        assert checked, f"{path}: no method of the archive has checkpoint scores"
