@@ -142,6 +142,10 @@ def test_the_grounded_rule_needs_a_reader() -> None:
     with pytest.raises(OlafError, match="unknown relabel rule"):
         RelabelConfig(rule="magic")
     assert RelabelConfig(critic="oracle", rule="grounded").key() == "oracle_onedim_original_basic_s0.2_grounded"
+    scene = RelabelConfig(critic="oracle", rule="grounded", other="object", gripper="scene")
+    assert scene.key() == "oracle_onedim_original_basic_s0.2_grounded_otherobject_gripscene"
+    with pytest.raises(OlafError, match="unknown setting gripper 'teacher'.*known: keep, scene"):
+        RelabelConfig(rule="grounded", gripper="teacher")
 
 
 def test_the_teacher_rule_gives_the_reference_experts_actions_on_the_window(can_interactions: Path,
