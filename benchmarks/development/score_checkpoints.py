@@ -33,6 +33,7 @@ from olaf.experiments.layout import Layout
 from olaf.experiments.report import load_saved_config
 from olaf.files import write_json
 from olaf.seeds import EVAL_SEED_BASE
+from olaf.stats import paired_bootstrap
 
 
 def main() -> None:
@@ -96,7 +97,6 @@ def main() -> None:
 def print_table(rows: list[dict]) -> None:
     print("| method | checkpoint | test success per run (%) | mean | std | minus the validation choice |")
     print("|---|---|---|---|---|---|")
-    rng = np.random.default_rng(0)
     for method in dict.fromkeys(r["method"] for r in rows):
         mine = [r for r in rows if r["method"] == method]
         runs = sorted({r["run"] for r in mine})
@@ -105,13 +105,11 @@ def print_table(rows: list[dict]) -> None:
             picked = [next((r for r in mine if r["run"] == j and r["epoch"] == epoch), None) for j in runs]
             if all(p is not None for p in picked):
                 cells[f"epoch {epoch}"] = picked
-        base = np.mean([p["test_outcomes"] for p in cells["chosen on validation"]], axis=0)
+        base = np.array([[p["test_outcomes"] for p in cells["chosen on validation"]]])  # (1 seed, runs, rollouts)
         for name, picked in cells.items():
             rates = np.array([100 * p["test_success_rate"] for p in picked])
-            diff = 100 * (np.mean([p["test_outcomes"] for p in picked], axis=0) - base)
-            boot = [diff[rng.integers(0, len(diff), len(diff))].mean() for _ in range(2000)]
-            low, high = np.percentile(boot, [2.5, 97.5])
-            paired = "-" if name.startswith("chosen") else f"{diff.mean():+.1f} [{low:+.1f}, {high:+.1f}]"
+            d = paired_bootstrap(np.array([[p["test_outcomes"] for p in picked]]), base)
+            paired = "-" if name.startswith("chosen") else f"{d.mean:+.1f} [{d.low:+.1f}, {d.high:+.1f}]"
             print(f"| {method} | {name} | {' / '.join(f'{x:.0f}' for x in rates)} | {rates.mean():.1f} "
                   f"| {rates.std(ddof=1):.1f} | {paired} |")
 
