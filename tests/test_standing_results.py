@@ -184,3 +184,52 @@ def test_every_checkpoint_score_pairs_with_its_archive() -> None:
                     assert len(row["test_outcomes"]) == len(run["test_outcomes"]), f"{path}: {row['epoch']}"
                 checked += 1
         assert checked, f"{path}: no method of the archive has checkpoint scores"
+
+
+# settings added to the configs after some archives were made, with the value every run before them had:
+# an archive that does not name one ran with this value, so its source config must still resolve to it
+ADDED_LATER = {"recipe": "plain", "rule": "paper", "reference": "teacher", "other": "hold", "gripper": "keep"}
+# names that changed: the embedded critic of before 2026-12-19 (the language model's heads alone) is `heads`
+RENAMED = {("critic", "embedded"): "heads"}
+
+
+def _same_settings(archived: object, current: object, where: str) -> list[str]:
+    """Where ``current`` (a config as it loads today) differs from ``archived`` (its archive's
+    config.json): every archived key must hold the same value, and a key the archive does not
+    name must hold the value it had before it existed (``ADDED_LATER``) or be unset (None: inherited)."""
+    if isinstance(archived, dict) and isinstance(current, dict):
+        out = []
+        for key in archived.keys() | current.keys():
+            if key in ("name", "description", "reasons"):
+                continue  # words about the run, not settings of it
+            if key not in archived:
+                if current[key] is not None and current[key] != ADDED_LATER.get(key, current[key] is None):
+                    out.append(f"{where}.{key}: not in the archive, {current[key]!r} now")
+            elif key not in current:
+                out.append(f"{where}.{key}: {archived[key]!r} in the archive, gone now")
+            elif not isinstance(archived[key], str) or RENAMED.get((key, archived[key])) != current[key]:
+                out += _same_settings(archived[key], current[key], f"{where}.{key}")
+        return out
+    if isinstance(archived, list) and isinstance(current, list) and len(archived) == len(current):
+        return [d for i, (a, c) in enumerate(zip(archived, current)) for d in _same_settings(a, c, f"{where}[{i}]")]
+    return [] if archived == current else [f"{where}: {archived!r} in the archive, {current!r} now"]
+
+
+def test_every_archive_reruns_from_its_config_with_the_same_settings() -> None:
+    """A config under benchmarks/<question>/ whose archive is benchmarks/results/<question>/<name>/
+    still loads to the settings the archive ran with, so changing a default (the training recipe, a
+    relabel rule) cannot silently change what rerunning a reported result does."""
+    from dataclasses import asdict
+
+    from olaf.experiments.config import load_config
+
+    pairs = [(p, ROOT / "benchmarks" / p.parts[-3] / f"{p.parts[-2]}.json") for p in RESULTS.glob("*/*/config.json")]
+    pairs = [(archived, source) for archived, source in pairs if source.is_file()]
+    assert len(pairs) >= 10, "most archives should have their config beside the question's others"
+    for archived, source in pairs:
+        current = asdict(load_config(str(source)))
+        differ = _same_settings(json.loads(archived.read_text()), current, source.stem)
+        assert not differ, f"{source.relative_to(ROOT)} no longer reruns {archived.parent.name}: {differ[:4]}"
+    changed = json.loads(pairs[0][0].read_text())
+    changed["retrain"]["recipe"] = "stable"
+    assert _same_settings(changed, asdict(load_config(str(pairs[0][1]))), "x"), "a changed setting must be caught"

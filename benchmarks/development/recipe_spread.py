@@ -9,7 +9,10 @@ sqrt(p (1 - p) / n) (the spread the test rollouts alone would give at the cell's
 bound a stable recipe must meet, max(5, 1.5 x floor); and what the training seed adds above the
 floor, sqrt(max(0, std^2 - floor^2)). ``--write`` writes FOLDER/spread.json:
 ``[{"task", "method", "recipe", "recipe_name", "test_rollouts", "test_success": [0-100 per run]}]``,
-with the shipped default recipe called ``"default"``.
+with the shipped default recipe (``olaf.policies.recipe.DEFAULT_RECIPE`` at its
+``DEFAULT_CHECKPOINT``, the task's schedule) called ``"default"``: the weight average's last
+checkpoint since 2026-12-20; the archives made before name the plain recipe with validation choice
+``"plain"``.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ import numpy as np
 
 from olaf.experiments.report import collect_results, open_report
 from olaf.files import write_json
-from olaf.policies.recipe import DEFAULT_RECIPE
+from olaf.policies.recipe import DEFAULT_CHECKPOINT, DEFAULT_RECIPE
 from olaf.stats import paired_bootstrap
 
 
@@ -34,14 +37,16 @@ def spread_rows(folder: Path) -> list[dict]:
     for task in config.tasks:
         for method in config.methods:
             recipe = method.recipe or config.retrain.recipe
-            select = config.selection(method)  # the checkpoint rule is part of a recipe's result
-            name = recipe if select == "validation" else f"{recipe}, {select} checkpoint"
+            select = config.selection(method)  # the checkpoint rule and the schedule are part of a recipe's result
+            epochs = "" if config.retrain.epochs is None else f", {config.retrain.epochs} epochs"
+            name = f"{recipe}{epochs}" if select == "validation" else f"{recipe}{epochs}, {select} checkpoint"
+            default = recipe == DEFAULT_RECIPE and select == DEFAULT_CHECKPOINT and not epochs
             for cell in (c for c in results["cells"] if c["task"] == task and c["method"] == method.name):
                 runs = cell.get("train_runs") or []
                 if len(runs) != config.retrain.train_runs:
                     continue  # not finished
                 rows.append({"task": task, "seed": cell["seed"], "method": method.name,
-                             "recipe": "default" if recipe == DEFAULT_RECIPE and select == "validation" else name,
+                             "recipe": "default" if default else name,
                              "recipe_name": name,
                              "test_rollouts": len(runs[0]["test_outcomes"]),
                              "test_success": [round(100 * r["test_success_rate"], 2) for r in runs]})

@@ -11,7 +11,7 @@ import olaf.train
 from olaf.errors import ConfigError, OlafError
 from olaf.experiments.config import load_config
 from olaf.policies.checkpoint import load_policy, read_checkpoint
-from olaf.policies.recipe import COSINE_FLOOR, RECIPES, WeightAverage, lr_factor, recipe_settings
+from olaf.policies.recipe import COSINE_FLOOR, DEFAULT_RECIPE, RECIPES, WeightAverage, lr_factor, recipe_settings
 from olaf.retrain import retrain_config
 from olaf.train import TrainConfig, train
 
@@ -101,6 +101,17 @@ def test_plain_is_the_recipe_earlier_results_were_trained_with() -> None:
     assert {k: getattr(defaults, k) for k in RECIPES["plain"]} == RECIPES["plain"]
     config = retrain_config("can", ["demos.hdf5"], recipe="stable")
     assert (config.ema_decay, config.lr_schedule, config.grad_clip) == (0.999, "cosine", 1.0)
+
+
+def test_retraining_defaults_to_the_weight_average_and_pretraining_stays_plain() -> None:
+    from olaf.experiments.config import RetrainSpec
+
+    assert DEFAULT_RECIPE == "ema" and RetrainSpec().recipe == "ema"
+    assert retrain_config("can", ["demos.hdf5"]).ema_decay == RECIPES["ema"]["ema_decay"] > 0
+    assert TrainConfig(data=["x.hdf5"]).ema_decay == 0.0  # pretraining and `olaf train`
+    demo = load_config("demo")
+    assert demo.retrain.recipe == "ema" and demo.retrain.select == "last"
+    assert load_config(str(Path(__file__).parents[2] / "benchmarks/table1/can_long_19-22.json")).retrain.recipe == "plain"
 
 
 def test_bad_recipes_are_named() -> None:

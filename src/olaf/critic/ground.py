@@ -24,7 +24,7 @@ machine or any simulator state the text does not carry.
 - The gripper: the intent's command. Where the words name none ("keep"), ``gripper`` decides:
   ``keep`` the policy's own command, or ``scene``: closed where the text shows the robot holding
   the object or at it (within ``GRASP_XY_CM`` sideways and ``GRASP_ABOVE_CM`` above its position,
-  where Can's scripted demos close), open elsewhere.
+  where the scripted demos of every task close), open elsewhere.
 
 Speeds are the demos' (``SPEED``: the median dominant-axis |action| of Can's scripted demos,
 ``YAW_SPEED`` the median |yaw action| where the demos turn); within ``SLOW_CM`` of a goal the command
@@ -48,7 +48,9 @@ GRIPPER_RULES = ("keep", "scene")
 # Where Can's scripted demos first close, over the stage's object in the state text (20 demos, development
 # seed 93; benchmarks/development/demo_speed.py --task can): sideways 0.9 / 1.4 / 3.2 cm (10th / 50th / 90th
 # percentile), 0 to 3 cm above it. On that seed's window steps the scene gripper agrees with the teacher's
-# on 85% at 1.0 and 1.5 cm, 83% at 2 and 77% at 3.2 (the policy's own gripper: 66%)
+# on 85% at 1.0 and 1.5 cm, 83% at 2 and 77% at 3.2 (the policy's own gripper: 66%). One threshold serves
+# every task: the other tasks' demos first close at a median of 1.4 cm sideways (Square, 80 demos), 1.0
+# (Threading, 15) and 1.0 (Coffee, 20), 0 to 1 cm above the object (demo_speed.py --task, 2026-12-20)
 GRASP_XY_CM = 1.5
 GRASP_ABOVE_CM = 3.0
 AXES = {"x": 0, "y": 1, "z": 2}

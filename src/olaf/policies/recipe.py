@@ -3,8 +3,10 @@ and gradient clipping, and the named recipes that fix them.
 
 A recipe is a set of :class:`olaf.train.TrainConfig` settings (``ema_decay``, ``lr_schedule``,
 ``warmup_steps``, ``grad_clip``). ``RECIPES`` names them, so an experiment or the page can say which
-one trains a cell; ``"plain"`` is the recipe every result up to 2026-12-18 was trained with (Adam at
-a constant learning rate, no averaging, no clipping), kept so those results still reproduce.
+one trains a cell. ``DEFAULT_RECIPE`` retrains every cell, ``make demo``'s and the page's;
+``"plain"`` (Adam at a constant learning rate, no averaging, no clipping) is what every result up
+to 2026-12-19 was retrained with and what pretraining uses, kept so those results still reproduce:
+their configs name it.
 """
 
 from __future__ import annotations
@@ -32,7 +34,13 @@ RECIPES: dict[str, dict[str, Any]] = {
 }
 
 
-DEFAULT_RECIPE = "plain"  # what every retraining uses unless a config names another
+# what every retraining uses unless a config names another. "ema" since 2026-12-20: at its last checkpoint
+# its spread over five training seeds met max(5, 1.5 x the rollout floor) on 5 of 6 development cells (Can
+# seeds 93 and 95, Square seed 94; BC and OLAF; BC on Can 95 8.5 against 7.5), its means were -1.0 to +7.0
+# points from the validation-chosen plain recipe's, and a run costs half as much: no validation rollouts
+# (benchmarks/RESULTS.md, "How much does the training seed move a cell?")
+DEFAULT_RECIPE = "ema"
+DEFAULT_CHECKPOINT = "last"  # the default recipe's checkpoint: the weight average at the end of the schedule
 
 
 def recipe_settings(name: str) -> dict[str, Any]:
