@@ -62,6 +62,17 @@ class InteractConfig:
 
     def __post_init__(self) -> None:
         USERS.check(self.user)
+        # an experiment's `user` settings arrive as user_options: the rates may come either way, once
+        self.user_options = dict(self.user_options)
+        for name in ("feedback", "intervene"):
+            if name in self.user_options:
+                raise ConfigError(f"user options: {name} is this config's own setting, not a user option")
+        for name in ("vague_rate", "wrong_rate"):
+            if name in self.user_options:
+                value = float(self.user_options.pop(name))
+                if getattr(self, name) not in (0.0, value):
+                    raise ConfigError(f"{name} is given twice, {getattr(self, name)} and {value} in the user options")
+                setattr(self, name, value)
         if self.readback != "none":
             CRITICS.check(self.readback)
         if self.feedback not in FEEDBACK_KINDS:
