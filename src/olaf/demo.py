@@ -3,9 +3,10 @@
 For each seed: scripted-expert demonstrations, a pretrained BC policy (the task's calibrated
 defaults) and its success rate; interaction episodes in which the simulated user stops the
 policy and says what it should have done (long feedback, verbal only); the 15 steps before each
-stop relabeled by the embedded (offline, no key) critic; then BC (self-imitation) and OLAF
-retrained on demos + those episodes, as is and relabeled, evaluated every 10 epochs. It is
-``olaf experiment demo`` with a running commentary; rerunning it resumes (``--fresh`` restarts).
+stop relabeled by the embedded (offline, no key) critic with the paper's rule and with the grounded
+rule; then BC (self-imitation) and OLAF retrained on demos + those episodes, as is and relabeled,
+and scored on test rollouts every method shares. It is ``olaf experiment demo`` with a running
+commentary; rerunning it resumes (``--fresh`` restarts).
 """
 
 from __future__ import annotations
@@ -54,9 +55,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     start = time.time()
     config = load_config("demo", {"seeds": [int(s) for s in args.seeds.split(",")]})
     layout = Layout(Path(args.out))
+    retrain = config.retrain
+    scored = (f"each retrained policy's last checkpoint ({retrain.recipe} recipe) scored on {retrain.test_n} shared "
+              "test rollouts" if retrain.select == "last" else
+              f"retraining evaluated every {retrain.eval_every} epochs on {retrain.eval_n} rollouts")
     print(f"olaf demo: {config.description}\n"
-          f"Seeds {config.seeds}; {config.interactions} interaction episodes per seed; "
-          f"retraining evaluated every {config.retrain.eval_every} epochs on {config.retrain.eval_n} rollouts.\n")
+          f"Seeds {config.seeds}; {config.interactions} interaction episodes per seed; {scored}.\n")
     results = run_experiment(config, layout.root, workers=args.workers, overwrite=args.fresh)
     task, seed = config.tasks[0], config.seeds[0]
     audits = layout.audits(task, seed)

@@ -111,7 +111,8 @@ def test_retraining_defaults_to_the_weight_average_and_pretraining_stays_plain()
     assert TrainConfig(data=["x.hdf5"]).ema_decay == 0.0  # pretraining and `olaf train`
     demo = load_config("demo")
     assert demo.retrain.recipe == "ema" and demo.retrain.select == "last"
-    assert load_config(str(Path(__file__).parents[2] / "benchmarks/table1/can_long_19-22.json")).retrain.recipe == "plain"
+    table = Path(__file__).parents[2] / "benchmarks/table1/can_long_19-22.json"
+    assert load_config(str(table)).retrain.recipe == "plain"
 
 
 def test_bad_recipes_are_named() -> None:
