@@ -189,47 +189,78 @@ def test_every_checkpoint_score_pairs_with_its_archive() -> None:
 # settings added to the configs after some archives were made, with the value every run before them had:
 # an archive that does not name one ran with this value, so its source config must still resolve to it
 ADDED_LATER = {"recipe": "plain", "rule": "paper", "reference": "teacher", "other": "hold", "gripper": "keep"}
-# names that changed: the embedded critic of before 2026-12-19 (the language model's heads alone) is `heads`
-RENAMED = {("critic", "embedded"): "heads"}
+# the critic called `embedded` before this time was the language model's heads alone, today's `heads`
+# (the parser-first reader took the name at commit 5b6e525): an archive started before it that says
+# `embedded` must be rerun with `heads`, one started after it with `embedded`
+READER_RENAMED_AT = "2026-12-19T19:46:29"
+WORDS = ("name", "description", "reasons")  # words about a run, not settings of it (top level only)
+# archives whose config is not beside the question's others, and why
+UNPAIRED: dict[str, str] = {}
 
 
-def _same_settings(archived: object, current: object, where: str) -> list[str]:
+def _same_settings(archived: object, current: object, where: str, before_rename: bool) -> list[str]:
     """Where ``current`` (a config as it loads today) differs from ``archived`` (its archive's
-    config.json): every archived key must hold the same value, and a key the archive does not
-    name must hold the value it had before it existed (``ADDED_LATER``) or be unset (None: inherited)."""
+    config.json): every archived key must hold the same value (the old `embedded` critic: `heads`),
+    and a key the archive does not name must hold the value it had before it existed
+    (``ADDED_LATER``) or be unset (None: inherited)."""
     if isinstance(archived, dict) and isinstance(current, dict):
         out = []
         for key in archived.keys() | current.keys():
-            if key in ("name", "description", "reasons"):
-                continue  # words about the run, not settings of it
+            if where.count(".") == 0 and "[" not in where and key in WORDS:
+                continue
             if key not in archived:
-                if current[key] is not None and current[key] != ADDED_LATER.get(key, current[key] is None):
+                if current[key] is not None and not (key in ADDED_LATER and current[key] == ADDED_LATER[key]):
                     out.append(f"{where}.{key}: not in the archive, {current[key]!r} now")
             elif key not in current:
                 out.append(f"{where}.{key}: {archived[key]!r} in the archive, gone now")
-            elif not isinstance(archived[key], str) or RENAMED.get((key, archived[key])) != current[key]:
-                out += _same_settings(archived[key], current[key], f"{where}.{key}")
+            elif key == "critic" and archived[key] == "embedded" and before_rename:
+                if current[key] != "heads":
+                    out.append(f"{where}.critic: the embedded critic of then is `heads`, {current[key]!r} now")
+            else:
+                out += _same_settings(archived[key], current[key], f"{where}.{key}", before_rename)
         return out
     if isinstance(archived, list) and isinstance(current, list) and len(archived) == len(current):
-        return [d for i, (a, c) in enumerate(zip(archived, current)) for d in _same_settings(a, c, f"{where}[{i}]")]
+        return [d for i, (a, c) in enumerate(zip(archived, current))
+                for d in _same_settings(a, c, f"{where}[{i}]", before_rename)]
     return [] if archived == current else [f"{where}: {archived!r} in the archive, {current!r} now"]
 
 
-def test_every_archive_reruns_from_its_config_with_the_same_settings() -> None:
-    """A config under benchmarks/<question>/ whose archive is benchmarks/results/<question>/<name>/
-    still loads to the settings the archive ran with, so changing a default (the training recipe, a
-    relabel rule) cannot silently change what rerunning a reported result does."""
+def _rerun_differences(archived: Path, source: Path) -> list[str]:
     from dataclasses import asdict
 
     from olaf.experiments.config import load_config
 
-    pairs = [(p, ROOT / "benchmarks" / p.parts[-3] / f"{p.parts[-2]}.json") for p in RESULTS.glob("*/*/config.json")]
-    pairs = [(archived, source) for archived, source in pairs if source.is_file()]
-    assert len(pairs) >= 10, "most archives should have their config beside the question's others"
-    for archived, source in pairs:
-        current = asdict(load_config(str(source)))
-        differ = _same_settings(json.loads(archived.read_text()), current, source.stem)
+    started = json.loads((archived.parent / "runs.json").read_text())[0]["started"]
+    current = asdict(load_config(str(source)))
+    return _same_settings(json.loads(archived.read_text()), current, source.stem, started < READER_RENAMED_AT)
+
+
+def test_every_archive_reruns_from_its_config_with_the_same_settings() -> None:
+    """The config benchmarks/<question>/<name>.json of each archive benchmarks/results/<question>/<name>/
+    still loads to the settings the archive ran with, so changing a default (the training recipe, a
+    relabel rule, a reader's name) cannot silently change what rerunning a reported result does."""
+    archives = sorted(RESULTS.glob("*/*/config.json"))
+    assert archives, "no archives under benchmarks/results/"
+    for archived in archives:
+        source = ROOT / "benchmarks" / archived.parts[-3] / f"{archived.parts[-2]}.json"
+        if archived.parent.name in UNPAIRED:
+            continue
+        assert source.is_file(), f"{archived.parent.relative_to(ROOT)} has no config at {source.relative_to(ROOT)}"
+        differ = _rerun_differences(archived, source)
         assert not differ, f"{source.relative_to(ROOT)} no longer reruns {archived.parent.name}: {differ[:4]}"
-    changed = json.loads(pairs[0][0].read_text())
+
+
+def test_a_changed_setting_or_an_unrenamed_reader_is_caught(tmp_path: Path) -> None:
+    archived = RESULTS / "table1" / "can_m50_long_30-33" / "config.json"
+    source = ROOT / "benchmarks" / "table1" / "can_m50_long_30-33.json"
+    changed = json.loads(archived.read_text())
     changed["retrain"]["recipe"] = "stable"
-    assert _same_settings(changed, asdict(load_config(str(pairs[0][1]))), "x"), "a changed setting must be caught"
+    changed["methods"][0]["name"] = "renamed"  # a method's name is a setting: cells are keyed by it
+    (tmp_path / "config.json").write_text(json.dumps(changed))
+    (tmp_path / "runs.json").write_text((archived.parent / "runs.json").read_text())
+    differ = _rerun_differences(tmp_path / "config.json", source)
+    assert any("recipe" in d for d in differ) and any("name" in d for d in differ)
+    current = json.loads(archived.read_text())
+    assert _same_settings(current, dict(current, critic="embedded"), "x", before_rename=True)
+    assert not _same_settings(current, dict(current, critic="heads"), "x", before_rename=True)
+    assert _same_settings(dict(current, critic="embedded"), dict(current, critic="heads"), "x", before_rename=False)

@@ -69,7 +69,10 @@ class InteractConfig:
                 raise ConfigError(f"user options: {name} is this config's own setting, not a user option")
         for name in ("vague_rate", "wrong_rate"):
             if name in self.user_options:
-                value = float(self.user_options.pop(name))
+                value = self.user_options.pop(name)
+                if not isinstance(value, (int, float)) or isinstance(value, bool):
+                    raise ConfigError(f"user options: {name} must be a number in [0, 1], got {value!r}")
+                value = float(value)
                 if getattr(self, name) not in (0.0, value):
                     raise ConfigError(f"{name} is given twice, {getattr(self, name)} and {value} in the user options")
                 setattr(self, name, value)
