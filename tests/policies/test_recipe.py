@@ -11,7 +11,15 @@ import olaf.train
 from olaf.errors import ConfigError, OlafError
 from olaf.experiments.config import load_config
 from olaf.policies.checkpoint import load_policy, read_checkpoint
-from olaf.policies.recipe import COSINE_FLOOR, DEFAULT_RECIPE, RECIPES, WeightAverage, lr_factor, recipe_settings
+from olaf.policies.recipe import (
+    COSINE_FLOOR,
+    DEFAULT_CHECKPOINT,
+    DEFAULT_RECIPE,
+    RECIPES,
+    WeightAverage,
+    lr_factor,
+    recipe_settings,
+)
 from olaf.retrain import retrain_config
 from olaf.train import TrainConfig, train
 
@@ -110,7 +118,7 @@ def test_retraining_defaults_to_the_weight_average_and_pretraining_stays_plain()
     assert retrain_config("can", ["demos.hdf5"]).ema_decay == RECIPES["ema"]["ema_decay"] > 0
     assert TrainConfig(data=["x.hdf5"]).ema_decay == 0.0  # pretraining and `olaf train`
     demo = load_config("demo")
-    assert demo.retrain.recipe == "ema" and demo.retrain.select == "last"
+    assert demo.retrain.recipe == DEFAULT_RECIPE and demo.retrain.select == DEFAULT_CHECKPOINT
     table = Path(__file__).parents[2] / "benchmarks/table1/can_long_19-22.json"
     assert load_config(str(table)).retrain.recipe == "plain"
 
