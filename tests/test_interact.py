@@ -75,17 +75,18 @@ def test_each_stop_records_whether_its_correction_gives_the_model_orders(can_int
 
 def test_an_experiments_vague_and_wrong_rates_change_the_words_not_the_trajectories(
         can_policy: Path, can_interactions: Path, tmp_path: Path) -> None:
-    """The rates may arrive in the user options (an experiment's ``user``); the user draws the same
-    random numbers whatever they are, so the stops and the robot's trajectories are the perfect
-    user's, and only the corrections' words differ (all vague at rate 1)."""
+    """The rates arrive in the user options (an experiment's ``user``, the CLI's --vague-rate); the
+    user draws the same random numbers whatever they are, so the stops and the robot's trajectories
+    are the perfect user's, and only the corrections' words differ (all vague at rate 1)."""
     import numpy as np
 
     from olaf.errors import ConfigError
+    from olaf.interact import make_user
     from olaf.users.phrases import VAGUE
 
     out = tmp_path / "vague.hdf5"
     config = InteractConfig(task="can", policy=str(can_policy), n=4, k=15, user_options={"vague_rate": 1.0})
-    assert config.vague_rate == 1.0 and "vague_rate" not in config.user_options
+    assert make_user(config).config.vague_rate == 1.0
     interact(config, out, progress=False)
     perfect, vague = dict(iter_episodes(can_interactions)), dict(iter_episodes(out))
     assert perfect.keys() == vague.keys()
@@ -97,7 +98,5 @@ def test_an_experiments_vague_and_wrong_rates_change_the_words_not_the_trajector
         assert all(t.lower() in {v.lower() for v in VAGUE} for t in texts)
         stops += len(texts)
     assert stops, "the tiny policy made no mistake to correct"
-    with pytest.raises(ConfigError, match="vague_rate is given twice"):
-        InteractConfig(task="can", policy="p", vague_rate=0.2, user_options={"vague_rate": 0.5})
     with pytest.raises(ConfigError, match="feedback is this config's own setting"):
         InteractConfig(task="can", policy="p", user_options={"feedback": "short"})

@@ -340,11 +340,13 @@ def _cmd_pretrain(args: argparse.Namespace) -> int:
 def _cmd_interact(args: argparse.Namespace) -> int:
     from olaf.interact import InteractConfig, interact
 
+    simulated = {"reference": args.reference, "vague_rate": args.vague_rate, "wrong_rate": args.wrong_rate}
+    if args.user != "simulated" and (args.vague_rate or args.wrong_rate):
+        raise OlafError("--vague-rate and --wrong-rate set the simulated user; a person is as vague as they are")
     config = InteractConfig(task=args.task, policy=args.policy, user=args.user, feedback=args.feedback, n=args.n,
                             intervene=args.intervene, k=args.k, seed=args.seed, max_stops=args.max_stops,
-                            vague_rate=args.vague_rate, wrong_rate=args.wrong_rate,
                             readback=args.readback if args.user == "keyboard" else "none",
-                            user_options={"reference": args.reference} if args.user == "simulated" else {})
+                            user_options=simulated if args.user == "simulated" else {})
     summary = interact(config, args.out, overwrite=args.overwrite, progress=args.user == "simulated")
     print(summary.text())
     return 130 if summary.interrupted else 0

@@ -54,28 +54,17 @@ class InteractConfig:
     k: int = DEFAULT_K
     seed: int = 0
     max_stops: int = 3
-    vague_rate: float = 0.0
-    wrong_rate: float = 0.0
+    # the user's own settings: for the simulated user olaf.users.simulated.SimulatedUserConfig's
+    # (reference, vague_rate, wrong_rate, ...), which owns them; an experiment's `user` arrives here
     user_options: dict[str, Any] = field(default_factory=dict)
     # the critic a person's corrections are read back with, at this config's K ("none": no read-back)
     readback: str = DEFAULT_CRITIC
 
     def __post_init__(self) -> None:
         USERS.check(self.user)
-        # an experiment's `user` settings arrive as user_options: the rates may come either way, once
-        self.user_options = dict(self.user_options)
         for name in ("feedback", "intervene"):
             if name in self.user_options:
                 raise ConfigError(f"user options: {name} is this config's own setting, not a user option")
-        for name in ("vague_rate", "wrong_rate"):
-            if name in self.user_options:
-                value = self.user_options.pop(name)
-                if not isinstance(value, (int, float)) or isinstance(value, bool):
-                    raise ConfigError(f"user options: {name} must be a number in [0, 1], got {value!r}")
-                value = float(value)
-                if getattr(self, name) not in (0.0, value):
-                    raise ConfigError(f"{name} is given twice, {getattr(self, name)} and {value} in the user options")
-                setattr(self, name, value)
         if self.readback != "none":
             CRITICS.check(self.readback)
         if self.feedback not in FEEDBACK_KINDS:
@@ -182,9 +171,7 @@ def make_user(config: InteractConfig) -> User:
 
     cls = USERS.load(config.user)
     if config.user == "simulated":
-        options = SimulatedUserConfig(feedback=config.feedback, vague_rate=config.vague_rate,
-                                      wrong_rate=config.wrong_rate, intervene=config.intervene,
-                                      **config.user_options)
+        options = SimulatedUserConfig(feedback=config.feedback, intervene=config.intervene, **config.user_options)
         return cls(options, seed=config.seed)
     if issubclass(cls, HumanUser):
         return cls(reader=make_reader(config.readback, config.k), **config.user_options)
