@@ -42,6 +42,9 @@ from olaf.users import USERS
 from olaf.users.base import FEEDBACK_KINDS, Correction, User
 from olaf.users.human import HumanUser
 
+# the settings an interaction run gives its user itself (per feedback kind and takeover), never a user option
+OWN_USER_SETTINGS = ("feedback", "intervene")
+
 
 @dataclass
 class InteractConfig:
@@ -62,9 +65,9 @@ class InteractConfig:
 
     def __post_init__(self) -> None:
         USERS.check(self.user)
-        for name in ("feedback", "intervene"):
-            if name in self.user_options:
-                raise ConfigError(f"user options: {name} is this config's own setting, not a user option")
+        fixed = sorted(set(OWN_USER_SETTINGS) & set(self.user_options))
+        if fixed:
+            raise ConfigError(f"user options: {', '.join(fixed)} is this config's own setting, not a user option")
         if self.readback != "none":
             CRITICS.check(self.readback)
         if self.feedback not in FEEDBACK_KINDS:

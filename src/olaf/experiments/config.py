@@ -170,9 +170,10 @@ class ExperimentConfig:
         if len(set(slugs)) != len(slugs):
             raise ConfigError(f"method names must be distinct, got {[m.name for m in self.methods]}")
         if self.user:
+            from olaf.interact import OWN_USER_SETTINGS
             from olaf.users.simulated import SimulatedUserConfig
 
-            fixed = {"feedback", "intervene"} & set(self.user)
+            fixed = set(OWN_USER_SETTINGS) & set(self.user)
             if fixed:
                 raise ConfigError(f"user: {', '.join(sorted(fixed))} is set per method, not here")
             try:
