@@ -193,9 +193,7 @@ ADDED_LATER = {"recipe": "plain", "rule": "paper", "reference": "teacher", "othe
 # (the parser-first reader took the name at commit 5b6e525): an archive started before it that says
 # `embedded` must be rerun with `heads`, one started after it with `embedded`
 READER_RENAMED_AT = "2026-12-19T19:46:29"
-WORDS = ("name", "description", "reasons")  # words about a run, not settings of it (top level only)
-# archives whose config is not beside the question's others, and why
-UNPAIRED: dict[str, str] = {}
+WORDS = ("name", "description", "reasons")  # a config's words about its run, not settings of it
 
 
 def _same_settings(archived: object, current: object, where: str, before_rename: bool) -> list[str]:
@@ -206,8 +204,6 @@ def _same_settings(archived: object, current: object, where: str, before_rename:
     if isinstance(archived, dict) and isinstance(current, dict):
         out = []
         for key in archived.keys() | current.keys():
-            if where.count(".") == 0 and "[" not in where and key in WORDS:
-                continue
             if key not in archived:
                 if current[key] is not None and not (key in ADDED_LATER and current[key] == ADDED_LATER[key]):
                     out.append(f"{where}.{key}: not in the archive, {current[key]!r} now")
@@ -231,8 +227,9 @@ def _rerun_differences(archived: Path, source: Path) -> list[str]:
     from olaf.experiments.config import load_config
 
     started = json.loads((archived.parent / "runs.json").read_text())[0]["started"]
-    current = asdict(load_config(str(source)))
-    return _same_settings(json.loads(archived.read_text()), current, source.stem, started < READER_RENAMED_AT)
+    then, now = json.loads(archived.read_text()), asdict(load_config(str(source)))
+    then, now = ({k: v for k, v in c.items() if k not in WORDS} for c in (then, now))
+    return _same_settings(then, now, source.stem, started < READER_RENAMED_AT)
 
 
 def test_every_archive_reruns_from_its_config_with_the_same_settings() -> None:
@@ -243,8 +240,6 @@ def test_every_archive_reruns_from_its_config_with_the_same_settings() -> None:
     assert archives, "no archives under benchmarks/results/"
     for archived in archives:
         source = ROOT / "benchmarks" / archived.parts[-3] / f"{archived.parts[-2]}.json"
-        if archived.parent.name in UNPAIRED:
-            continue
         assert source.is_file(), f"{archived.parent.relative_to(ROOT)} has no config at {source.relative_to(ROOT)}"
         differ = _rerun_differences(archived, source)
         assert not differ, f"{source.relative_to(ROOT)} no longer reruns {archived.parent.name}: {differ[:4]}"
