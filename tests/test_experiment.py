@@ -209,6 +209,36 @@ def test_pretraining_gets_the_configs_settings_beside_m(tmp_path: Path, monkeypa
     assert seen["demos"] == 3 and "noise" not in seen  # the tiny preset's M, the task's calibrated noise
 
 
+def test_cells_retrain_the_experiments_own_pretraining_policy_or_the_one_retrain_names(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import olaf.train
+    from olaf.evaluate import Rollouts
+    from olaf.experiments.layout import Layout
+    from olaf.experiments.stages import StageContext, _train
+
+    seen: list = []
+    monkeypatch.setattr(olaf.train, "train", lambda config, out, **kwargs: seen.append(config) or {})
+
+    def retrained(overrides: dict) -> object:
+        config = load_config("tiny", overrides)
+        _train(StageContext(config, Layout(tmp_path), Rollouts()), "can", 0, config.methods[0], ["d.hdf5"],
+               tmp_path / "cell", None)
+        return seen[-1]
+
+    task = retrained({})
+    assert (task.policy, task.preset) == ("mlp-gmm", "cpu")  # the task's calibrated pretraining policy
+    # an experiment that pretrains a transformer retrains a transformer, on its own schedule
+    own = retrained({"pretrain": {"policy": "transformer-gmm", "steps_per_epoch": 7}, "retrain": {"epochs": 2}})
+    assert (own.policy, own.steps_per_epoch, own.epochs) == ("transformer-gmm", 7, 2)
+    other = retrained({"retrain": {"policy": "transformer-gmm", "epochs": 2}})  # pretrained mlp, retrained transformer
+    assert (other.policy, other.preset) == ("transformer-gmm", "cpu")
+    assert other.policy_config().embed_dim == 256
+    with pytest.raises(OlafError, match="retrain.policy: unknown policy 'mlp'; known: mlp-gmm, transformer-gmm"):
+        load_config("tiny", {"retrain": {"policy": "mlp"}})
+    with pytest.raises(OlafError, match=r"retrain.preset: unknown preset 'big' .*known: \['cpu', 'gpu'\]"):
+        load_config("tiny", {"retrain": {"policy": "transformer-gmm", "preset": "big"}})
+
+
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
     out = tmp_path_factory.mktemp("experiment") / "tiny"

@@ -1,15 +1,17 @@
 """Retraining after interaction: one rule for how a policy is retrained on demos + interaction
 data, shared by the experiment stages and the page's relabel -> retrain -> evaluate button.
 
-The policy and schedule are the task's pretraining ones (``PretrainDefaults``), or, with
-``like``, the architecture and settings of an existing checkpoint (the page retrains the policy
-the person taught). Anything given explicitly overrides them.
+The policy and schedule are the task's pretraining ones (``PretrainDefaults``, with an experiment's
+own ``pretrain`` replacements), or, with ``like``, the architecture and settings of an existing
+checkpoint (the page retrains the policy the person taught). Anything given explicitly (``policy``
+and ``preset``, ``epochs``, ``steps_per_epoch``) overrides them.
 """
 
 from __future__ import annotations
 
 from dataclasses import asdict
 from pathlib import Path
+from typing import Any
 
 from olaf.envs import pretrain_defaults
 from olaf.policies.recipe import DEFAULT_RECIPE, recipe_settings
@@ -22,17 +24,25 @@ def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Pat
                    eval_n: int = 50, eval_seed: int = EVAL_SEED_BASE, eval_workers: int = 1, scheme: str = "uniform",
                    scheme_options: dict[str, float] | None = None, init: str | Path | None = None,
                    allow_incomplete: bool = False, device: str = "auto",
-                   recipe: str = DEFAULT_RECIPE) -> TrainConfig:
+                   recipe: str = DEFAULT_RECIPE, pretrain: dict[str, Any] | None = None,
+                   policy: str | None = None, preset: str | None = None) -> TrainConfig:
     """The training config for retraining on ``data`` (demos first, then interaction datasets), optimized
-    with the named ``recipe`` (olaf.policies.recipe.RECIPES)."""
-    settings = pretrain_defaults(task)
-    policy, preset, overrides = settings.policy, settings.preset, {}
+    with the named ``recipe`` (olaf.policies.recipe.RECIPES). ``pretrain`` replaces the task's
+    pretraining settings as an experiment's ``pretrain`` does; ``policy`` retrains another architecture
+    than the pretrained one (at its ``preset``, by default the task's)."""
+    settings = pretrain_defaults(task, **(pretrain or {}))
     if like is not None:
         from olaf.policies.checkpoint import load_policy
 
         model, _ = load_policy(like)
-        policy, preset, overrides = model.name, "cpu", asdict(model.config)
-    return TrainConfig(data=[str(d) for d in data], policy=policy, preset=preset, policy_overrides=overrides,
+        policy_name, preset_name, overrides = model.name, "cpu", asdict(model.config)
+    else:
+        policy_name, preset_name, overrides = settings.policy, settings.preset, {}
+    if policy is not None and policy != policy_name:  # another architecture: none of the other's settings
+        policy_name, preset_name, overrides = policy, settings.preset, {}
+    if preset is not None:
+        preset_name, overrides = preset, {}
+    return TrainConfig(data=[str(d) for d in data], policy=policy_name, preset=preset_name, policy_overrides=overrides,
                        seed=seed, epochs=epochs or settings.epochs,
                        steps_per_epoch=steps_per_epoch or settings.steps_per_epoch, eval_every=eval_every,
                        eval_n=eval_n, eval_seed=eval_seed, eval_workers=eval_workers, scheme=scheme,

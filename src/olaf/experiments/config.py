@@ -23,6 +23,7 @@ from olaf.envs import TASKS
 from olaf.envs.base import PretrainDefaults
 from olaf.errors import ConfigError, OlafError
 from olaf.experiments.paper import check_paper_row
+from olaf.policies import POLICY_CONFIGS
 from olaf.policies.recipe import DEFAULT_RECIPE, recipe_settings
 from olaf.policies.weighting import check_scheme
 from olaf.relabel import RelabelConfig
@@ -105,6 +106,11 @@ class RetrainSpec:
     train_runs: int = 1
     device: str = "auto"  # where cells train (olaf.policies.device); rollouts stay on CPU workers
     recipe: str = DEFAULT_RECIPE  # how cells are optimized (olaf.policies.recipe.RECIPES)
+    # the architecture cells retrain (a registered policy) and its preset; None: the pretrained policy's
+    # (the task's, or the experiment's `pretrain` replacement), so a study can retrain another
+    # architecture on the same pretraining and interactions
+    policy: str | None = None
+    preset: str | None = None
 
     def __post_init__(self) -> None:
         if self.init not in INITS:
@@ -124,6 +130,11 @@ class RetrainSpec:
         for name in ("eval_every", "eval_n", "train_runs"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"retrain.{name} must be >= 1, got {getattr(self, name)}")
+        if self.policy is not None:
+            try:
+                POLICY_CONFIGS.check(self.policy)
+            except OlafError as exc:
+                raise ConfigError(f"retrain.policy: {exc}") from None
 
 
 @dataclass
@@ -181,6 +192,15 @@ class ExperimentConfig:
             except (TypeError, ValueError, OlafError) as exc:
                 raise ConfigError(f"user: {exc}") from None
         check_pretrain(self.pretrain)
+        if self.retrain.policy is not None or self.retrain.preset is not None:
+            from olaf.retrain import retrain_config
+
+            for task in self.tasks:  # the retrained architecture at its preset (a bad preset names the known)
+                try:
+                    retrain_config(task, ["demos"], pretrain=self.pretrain, policy=self.retrain.policy,
+                                   preset=self.retrain.preset)
+                except OlafError as exc:
+                    raise ConfigError(f"retrain.preset: {exc}") from None
         for key, why in self.reasons.items():
             if not isinstance(why, str) or not why.strip():
                 raise ConfigError(f"reasons.{key} must be a non-empty line saying why, got {why!r}")

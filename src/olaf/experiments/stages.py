@@ -107,7 +107,8 @@ def _train(ctx: StageContext, task: str, seed: int, method: MethodSpec, data: li
                             eval_every=eval_every, eval_n=retrain.eval_n, eval_seed=eval_seed,
                             eval_workers=ctx.rollouts.workers, scheme=method.scheme,
                             scheme_options=method.scheme_options, init=init, device=retrain.device,
-                            recipe=method.recipe or retrain.recipe)
+                            recipe=method.recipe or retrain.recipe, pretrain=ctx.config.pretrain,
+                            policy=retrain.policy, preset=retrain.preset)
     return train(config, out, resume=True, progress=ctx.progress, rollouts=ctx.rollouts)
 
 
