@@ -150,3 +150,27 @@ def test_the_t_test_over_seeds_matches_students_and_says_what_mcnemar_does_not()
     d = paired_bootstrap(a, b, n_boot=500)
     assert d.p_value < 1e-6 and d.t_p > 0.1 and d.t_low < 0
     assert f"McNemar p = {d.p_value:.3f}" in d.text() and f", p = {d.t_p:.3f}" in d.text()
+
+
+def test_the_std_interval_is_the_chi_square_one_and_covers_the_true_spread_95_percent_of_the_time() -> None:
+    import math
+
+    from olaf.stats import chi2_quantile, std_interval
+
+    # textbook chi-square quantiles
+    assert chi2_quantile(0.025, 4) == pytest.approx(0.484419, abs=1e-5)
+    assert chi2_quantile(0.975, 4) == pytest.approx(11.143287, abs=1e-5)
+    assert chi2_quantile(0.5, 1) == pytest.approx(0.454936, abs=1e-5)
+    assert chi2_quantile(0.975, 30) == pytest.approx(46.979242, abs=1e-4)
+    values = np.array([45.0, 46.0, 39.0, 45.0, 41.0])
+    low, high = std_interval(values)
+    sd = values.std(ddof=1)
+    assert low < sd < high
+    assert (low, high) == pytest.approx((sd * math.sqrt(4 / 11.143287), sd * math.sqrt(4 / 0.484419)), rel=1e-5)
+    assert all(math.isnan(v) for v in std_interval(np.array([3.0])))
+    rng = np.random.default_rng(0)
+    covered = 0
+    for _ in range(2000):
+        low, high = std_interval(rng.normal(40.0, 6.0, size=5))
+        covered += low <= 6.0 <= high
+    assert 0.93 <= covered / 2000 <= 0.97

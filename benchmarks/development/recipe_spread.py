@@ -1,13 +1,18 @@
 """How much a cell's test success depends on its training seed, per training recipe.
 
-    .venv/bin/python benchmarks/development/recipe_spread.py FOLDER [--write] [--base-folder F --base-method M]
+    .venv/bin/python benchmarks/development/recipe_spread.py FOLDER [FOLDER ...] [--write]
+        [--base-folder F --base-method M]
 
 FOLDER is an experiment folder (or its archive) whose cells ran several training runs on the same
 data (``retrain.train_runs`` > 1), each scored on the same test rollouts. Prints, per task and
-method: the recipe, each run's test success, mean, std over runs and range; the rollout floor
+method: the recipe, each run's test success, mean, std over runs with its 95% chi-square interval
+(five runs' std is itself uncertain: [0.60, 2.87] x std) and range; the rollout floor
 sqrt(p (1 - p) / n) (the spread the test rollouts alone would give at the cell's mean rate p); the
 bound a stable recipe must meet, max(5, 1.5 x floor); and what the training seed adds above the
-floor, sqrt(max(0, std^2 - floor^2)). ``--write`` writes FOLDER/spread.json:
+floor, sqrt(max(0, std^2 - floor^2)). Then, per recipe, the std pooled over every cell of the
+FOLDERs it trained (the root of their mean variance, with its chi-square interval on the pooled
+degrees of freedom): one cell's five runs cannot show a std below the bound, the pool can.
+``--write`` writes FOLDER/spread.json:
 ``[{"task", "method", "recipe", "recipe_name", "test_rollouts", "test_success": [0-100 per run]}]``,
 with the shipped default recipe (``olaf.policies.recipe.DEFAULT_RECIPE`` at its
 ``DEFAULT_CHECKPOINT``, the task's schedule) called ``"default"``: the weight average's last
@@ -18,6 +23,7 @@ checkpoint since 2026-12-20; the archives made before name the plain recipe with
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +31,7 @@ import numpy as np
 from olaf.experiments.report import collect_results, open_report
 from olaf.files import write_json
 from olaf.policies.recipe import DEFAULT_CHECKPOINT, DEFAULT_RECIPE
-from olaf.stats import paired_bootstrap
+from olaf.stats import chi2_quantile, paired_bootstrap, std_interval
 
 
 def spread_rows(folder: Path) -> list[dict]:
@@ -55,14 +61,15 @@ def spread_rows(folder: Path) -> list[dict]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("folder", type=Path)
-    parser.add_argument("--write", action="store_true", help="write FOLDER/spread.json")
+    parser.add_argument("folders", type=Path, nargs="+", metavar="FOLDER")
+    parser.add_argument("--write", action="store_true", help="write each FOLDER/spread.json")
     parser.add_argument("--base-folder", type=Path, help="the folder of the cell the others are paired against "
-                        "(default: FOLDER; the same pipeline seed and test rollouts)")
+                        "(default: the first FOLDER; the same pipeline seed and test rollouts)")
     parser.add_argument("--base-method", help="that cell's method (default: the first)")
     args = parser.parse_args()
-    rows = spread_rows(args.folder)
-    print("| task | seed | method | recipe | test success per run (%) | mean | std | range | floor | bound | "
+    rows_of = {folder: spread_rows(folder) for folder in args.folders}
+    rows = [row for folder_rows in rows_of.values() for row in folder_rows]
+    print("| task | seed | method | recipe | test success per run (%) | mean | std [95%] | range | floor | bound | "
           "training seed adds |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for row in rows:
@@ -73,10 +80,19 @@ def main() -> None:
         bound = max(5.0, 1.5 * floor)
         adds = np.sqrt(max(0.0, std ** 2 - floor ** 2))
         per_run = " / ".join(f"{v:.0f}" for v in values)
+        low, high = std_interval(values)
         print(f"| {row['task']} | {row['seed']} | {row['method']} | {row['recipe_name']} | {per_run} | {mean:.1f} "
-              f"| {std:.1f} | {values.min():.0f}-{values.max():.0f} | {floor:.1f} "
+              f"| {std:.1f} [{low:.1f}, {high:.1f}] | {values.min():.0f}-{values.max():.0f} | {floor:.1f} "
               f"| {bound:.1f}{' (met)' if std <= bound else ''} | {adds:.1f} |")
-    base_folder = args.base_folder or args.folder
+    pooled: dict[str, list[np.ndarray]] = {}
+    for row in rows:
+        pooled.setdefault(row["recipe_name"], []).append(np.array(row["test_success"]))
+    print("\n| recipe | cells | pooled std [95%] | degrees of freedom |\n|---|---|---|---|")
+    for name, cells in pooled.items():
+        std, low, high, df = pooled_std(cells)
+        print(f"| {name} | {len(cells)} | {std:.1f} [{low:.1f}, {high:.1f}] | {df} |")
+    folder = args.folders[0]
+    base_folder = args.base_folder or folder
     base = _cells(base_folder)
     first = next(iter(base))
     base_key = first if args.base_method is None else (first[0], args.base_method)
@@ -84,8 +100,8 @@ def main() -> None:
         raise SystemExit(f"{base_folder} has no cell {base_key[1]!r}")
     print(f"\nMinus {base_key[1]} ({base_folder}), paired by test rollout (each rollout's success averaged "
           "over the runs; bootstrap 95% over rollouts):\n\n| method | difference (points) |\n|---|---|")
-    for key, cell in _cells(args.folder).items():
-        if key == base_key and base_folder == args.folder:
+    for key, cell in _cells(folder).items():
+        if key == base_key and base_folder == folder:
             continue
         other = base[(key[0], base_key[1])]
         if cell["test_seed"] != other["test_seed"] or len(cell["test_outcomes"]) != len(other["test_outcomes"]):
@@ -93,8 +109,17 @@ def main() -> None:
         d = paired_bootstrap(np.array([cell["test_outcomes"]]), np.array([other["test_outcomes"]]))
         print(f"| {key[1]} | {d.mean:+.1f} [{d.low:+.1f}, {d.high:+.1f}] |")
     if args.write:
-        write_json(args.folder / "spread.json", rows)
-        print(f"\nwrote {args.folder / 'spread.json'}")
+        for out, folder_rows in rows_of.items():
+            write_json(out / "spread.json", folder_rows)
+            print(f"\nwrote {out / 'spread.json'}")
+
+
+def pooled_std(cells: list[np.ndarray]) -> tuple[float, float, float, int]:
+    """The std pooled over cells (each its own mean), its 95% chi-square interval and degrees of freedom."""
+    df = sum(len(c) - 1 for c in cells)
+    pooled = math.sqrt(sum(((c - c.mean()) ** 2).sum() for c in cells) / df)
+    return (pooled, pooled * math.sqrt(df / chi2_quantile(0.975, df)),
+            pooled * math.sqrt(df / chi2_quantile(0.025, df)), df)
 
 
 def _cells(folder: Path) -> dict[tuple[tuple[str, int], str], dict]:

@@ -144,6 +144,51 @@ def t_quantile(q: float, df: int) -> float:
     return (low + high) / 2
 
 
+def std_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """The chi-square interval of the standard deviation behind ``values`` (e.g. one success rate
+    per training seed): sd * sqrt((n - 1) / chi2_q) at q = 1 - a/2 and a/2, for normal data; it says
+    how far five runs' std may be from the spread a sixth would see. (NaN, NaN) for fewer than two."""
+    values = np.asarray(values, dtype=np.float64).ravel()
+    if not 0 < level < 1:
+        raise ValueError(f"level must be in (0, 1), got {level}")
+    n = len(values)
+    if n < 2:
+        return math.nan, math.nan
+    sd, tail = float(values.std(ddof=1)), (1 - level) / 2
+    return (sd * math.sqrt((n - 1) / chi2_quantile(1 - tail, n - 1)),
+            sd * math.sqrt((n - 1) / chi2_quantile(tail, n - 1)))
+
+
+def chi2_cdf(x: float, df: int) -> float:
+    """P(X <= x) for the chi-square distribution with ``df`` degrees of freedom: the regularized lower
+    incomplete gamma P(df/2, x/2), by its series (to ~1e-12; no SciPy needed)."""
+    if x < 0 or df < 1:
+        raise ValueError(f"need x >= 0 and df >= 1, got x={x}, df={df}")
+    if x == 0:
+        return 0.0
+    a, z = df / 2, x / 2
+    term = total = 1.0 / a
+    k = 0
+    while abs(term) > 1e-15 * abs(total) and k < 10_000:
+        k += 1
+        term *= z / (a + k)
+        total += term
+    return min(1.0, math.exp(a * math.log(z) - z - math.lgamma(a)) * total)
+
+
+def chi2_quantile(q: float, df: int) -> float:
+    """The chi-square quantile for ``0 < q < 1`` by bisection on :func:`chi2_cdf`."""
+    if not 0 < q < 1 or df < 1:
+        raise ValueError(f"need 0 < q < 1 and df >= 1, got q={q}, df={df}")
+    low, high = 0.0, float(df)
+    while chi2_cdf(high, df) < q:
+        high *= 2
+    for _ in range(100):
+        mid = (low + high) / 2
+        low, high = (mid, high) if chi2_cdf(mid, df) < q else (low, mid)
+    return (low + high) / 2
+
+
 def mcnemar_exact(a: np.ndarray, b: np.ndarray) -> float:
     """Two-sided exact McNemar p-value for paired successes ``a`` and ``b`` (booleans)."""
     a, b = np.asarray(a, dtype=bool), np.asarray(b, dtype=bool)
