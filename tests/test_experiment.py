@@ -233,10 +233,24 @@ def test_cells_retrain_the_experiments_own_pretraining_policy_or_the_one_retrain
     other = retrained({"retrain": {"policy": "transformer-gmm", "epochs": 2}})  # pretrained mlp, retrained transformer
     assert (other.policy, other.preset) == ("transformer-gmm", "cpu")
     assert other.policy_config().embed_dim == 256
+    paper_sized = retrained({"retrain": {"preset": "gpu"}})  # the pretrained architecture at another preset
+    assert (paper_sized.policy, paper_sized.preset) == ("mlp-gmm", "gpu")
     with pytest.raises(OlafError, match="retrain.policy: unknown policy 'mlp'; known: mlp-gmm, transformer-gmm"):
         load_config("tiny", {"retrain": {"policy": "mlp"}})
-    with pytest.raises(OlafError, match=r"retrain.preset: unknown preset 'big' .*known: \['cpu', 'gpu'\]"):
+    with pytest.raises(OlafError, match=r"tiny: retrain.preset for the retrained transformer-gmm: unknown preset 'big'"):
         load_config("tiny", {"retrain": {"policy": "transformer-gmm", "preset": "big"}})
+    with pytest.raises(OlafError, match="retrain.policy and retrain.preset retrain from scratch"):
+        load_config("tiny", {"retrain": {"policy": "transformer-gmm", "init": "pretrained"}})
+
+
+def test_the_page_retrains_the_taught_policys_architecture_unless_told_another(can_policy: Path) -> None:
+    from olaf.retrain import retrain_config
+
+    like = retrain_config("can", ["d.hdf5"], like=can_policy)
+    assert like.policy == "mlp-gmm" and like.policy_overrides  # the checkpoint's own settings
+    other = retrain_config("can", ["d.hdf5"], like=can_policy, policy="transformer-gmm")
+    assert other.policy == "transformer-gmm" and other.policy_overrides == {}  # none of the mlp's settings
+    assert retrain_config("can", ["d.hdf5"], like=can_policy, preset="gpu").policy_overrides == {}
 
 
 @pytest.fixture(scope="module")

@@ -155,7 +155,7 @@ def test_the_t_test_over_seeds_matches_students_and_says_what_mcnemar_does_not()
 def test_the_std_interval_is_the_chi_square_one_and_covers_the_true_spread_95_percent_of_the_time() -> None:
     import math
 
-    from olaf.stats import chi2_quantile, std_interval
+    from olaf.stats import chi2_cdf, chi2_quantile, std_interval
 
     # textbook chi-square quantiles
     assert chi2_quantile(0.025, 4) == pytest.approx(0.484419, abs=1e-5)
@@ -174,3 +174,20 @@ def test_the_std_interval_is_the_chi_square_one_and_covers_the_true_spread_95_pe
         low, high = std_interval(rng.normal(40.0, 6.0, size=5))
         covered += low <= 6.0 <= high
     assert 0.93 <= covered / 2000 <= 0.97
+    assert chi2_cdf(1e6, 3) == 1.0 and chi2_cdf(2.0, 2) == pytest.approx(1 - math.exp(-1.0), abs=1e-12)
+    with pytest.raises(ValueError, match="need x >= 0"):
+        chi2_cdf(math.nan, 3)
+
+
+def test_a_pooled_std_weights_each_cells_variance_by_its_degrees_of_freedom() -> None:
+    import math
+
+    from olaf.stats import pooled_std
+
+    # cells at different means: pooling is about each cell's own mean, not the grand mean
+    std, df = pooled_std([np.array([10.0, 12.0, 14.0]), np.array([50.0, 51.0])])
+    assert df == 3 and std == pytest.approx(math.sqrt((8.0 + 0.5) / 3))
+    one = np.array([45.0, 46.0, 39.0, 45.0, 41.0])
+    assert pooled_std([one]) == (pytest.approx(one.std(ddof=1)), 4)
+    with pytest.raises(ValueError, match="at least two"):
+        pooled_std([np.array([1.0])])

@@ -9,10 +9,11 @@ method: the recipe, each run's test success, mean, std over runs with its 95% ch
 (five runs' std is itself uncertain: [0.60, 2.87] x std) and range; the rollout floor
 sqrt(p (1 - p) / n) (the spread the test rollouts alone would give at the cell's mean rate p); the
 bound a stable recipe must meet, max(5, 1.5 x floor); and what the training seed adds above the
-floor, sqrt(max(0, std^2 - floor^2)). Then, per recipe, the std pooled over every cell of the
-FOLDERs it trained (the root of their mean variance, with its chi-square interval on the pooled
-degrees of freedom): one cell's five runs cannot show a std below the bound, the pool can.
-``--write`` writes FOLDER/spread.json:
+floor, sqrt(max(0, std^2 - floor^2)). Then, per retrained policy and recipe, the std pooled over
+every cell of the FOLDERs it trained (variances weighted by degrees of freedom, with its chi-square
+interval on the pooled degrees of freedom) beside the pooled rollout floor and the mean bound: one
+cell's five runs cannot show a std below the bound, the pool can. The paired differences are the
+first FOLDER's. ``--write`` writes FOLDER/spread.json:
 ``[{"task", "method", "recipe", "recipe_name", "test_rollouts", "test_success": [0-100 per run]}]``,
 with the shipped default recipe (``olaf.policies.recipe.DEFAULT_RECIPE`` at its
 ``DEFAULT_CHECKPOINT``, the task's schedule) called ``"default"``: the weight average's last
@@ -23,7 +24,6 @@ checkpoint since 2026-12-20; the archives made before name the plain recipe with
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +31,8 @@ import numpy as np
 from olaf.experiments.report import collect_results, open_report
 from olaf.files import write_json
 from olaf.policies.recipe import DEFAULT_CHECKPOINT, DEFAULT_RECIPE
-from olaf.stats import chi2_quantile, paired_bootstrap, std_interval
+from olaf.retrain import retrain_config
+from olaf.stats import chi2_std_interval, paired_bootstrap, pooled_std, std_interval
 
 
 def spread_rows(folder: Path) -> list[dict]:
@@ -44,16 +45,19 @@ def spread_rows(folder: Path) -> list[dict]:
         for method in config.methods:
             recipe = method.recipe or config.retrain.recipe
             select = config.selection(method)  # the checkpoint rule and the schedule are part of a recipe's result
-            epochs = "" if config.retrain.epochs is None else f", {config.retrain.epochs} epochs"
+            trained = config.train_config(task, ["demos"], 0, method=method)  # the schedule and policy it ran with
+            usual = retrain_config(task, ["demos"])  # the task's own schedule
+            schedule = (trained.epochs, trained.steps_per_epoch) != (usual.epochs, usual.steps_per_epoch)
+            epochs = f", {trained.epochs} epochs" if schedule else ""
             name = f"{recipe}{epochs}" if select == "validation" else f"{recipe}{epochs}, {select} checkpoint"
-            default = recipe == DEFAULT_RECIPE and select == DEFAULT_CHECKPOINT and not epochs
+            default = recipe == DEFAULT_RECIPE and select == DEFAULT_CHECKPOINT and not schedule
             for cell in (c for c in results["cells"] if c["task"] == task and c["method"] == method.name):
                 runs = cell.get("train_runs") or []
                 if len(runs) != config.retrain.train_runs:
                     continue  # not finished
                 rows.append({"task": task, "seed": cell["seed"], "method": method.name,
                              "recipe": "default" if default else name,
-                             "recipe_name": name,
+                             "recipe_name": name, "policy": trained.policy,
                              "test_rollouts": len(runs[0]["test_outcomes"]),
                              "test_success": [round(100 * r["test_success_rate"], 2) for r in runs]})
     return rows
@@ -75,8 +79,7 @@ def main() -> None:
     for row in rows:
         values = np.array(row["test_success"])
         mean, std = values.mean(), values.std(ddof=1)
-        p = mean / 100
-        floor = 100 * np.sqrt(p * (1 - p) / row["test_rollouts"])
+        floor = _floor(mean, row["test_rollouts"])
         bound = max(5.0, 1.5 * floor)
         adds = np.sqrt(max(0.0, std ** 2 - floor ** 2))
         per_run = " / ".join(f"{v:.0f}" for v in values)
@@ -84,13 +87,19 @@ def main() -> None:
         print(f"| {row['task']} | {row['seed']} | {row['method']} | {row['recipe_name']} | {per_run} | {mean:.1f} "
               f"| {std:.1f} [{low:.1f}, {high:.1f}] | {values.min():.0f}-{values.max():.0f} | {floor:.1f} "
               f"| {bound:.1f}{' (met)' if std <= bound else ''} | {adds:.1f} |")
-    pooled: dict[str, list[np.ndarray]] = {}
+    pooled: dict[tuple[str, str], list[dict]] = {}
     for row in rows:
-        pooled.setdefault(row["recipe_name"], []).append(np.array(row["test_success"]))
-    print("\n| recipe | cells | pooled std [95%] | degrees of freedom |\n|---|---|---|---|")
-    for name, cells in pooled.items():
-        std, low, high, df = pooled_std(cells)
-        print(f"| {name} | {len(cells)} | {std:.1f} [{low:.1f}, {high:.1f}] | {df} |")
+        pooled.setdefault((row["policy"], row["recipe_name"]), []).append(row)
+    print("\n| policy | recipe | cells | pooled std [95%] | degrees of freedom | pooled floor | mean bound |"
+          "\n|---|---|---|---|---|---|---|")
+    for (policy, name), cells in pooled.items():
+        std, df = pooled_std([np.array(c["test_success"]) for c in cells])
+        low, high = chi2_std_interval(std, df)
+        floors = [_floor(np.mean(c["test_success"]), c["test_rollouts"]) for c in cells]
+        floor = float(np.sqrt(np.mean(np.square(floors))))
+        bound = float(np.mean([max(5.0, 1.5 * f) for f in floors]))
+        print(f"| {policy} | {name} | {len(cells)} | {std:.1f} [{low:.1f}, {high:.1f}] | {df} | {floor:.1f} "
+              f"| {bound:.1f} |")
     folder = args.folders[0]
     base_folder = args.base_folder or folder
     base = _cells(base_folder)
@@ -114,12 +123,10 @@ def main() -> None:
             print(f"\nwrote {out / 'spread.json'}")
 
 
-def pooled_std(cells: list[np.ndarray]) -> tuple[float, float, float, int]:
-    """The std pooled over cells (each its own mean), its 95% chi-square interval and degrees of freedom."""
-    df = sum(len(c) - 1 for c in cells)
-    pooled = math.sqrt(sum(((c - c.mean()) ** 2).sum() for c in cells) / df)
-    return (pooled, pooled * math.sqrt(df / chi2_quantile(0.975, df)),
-            pooled * math.sqrt(df / chi2_quantile(0.025, df)), df)
+def _floor(mean: float, rollouts: int) -> float:
+    """The spread (points) that ``rollouts`` test rollouts alone give at a success rate of ``mean`` %."""
+    p = mean / 100
+    return float(100 * np.sqrt(p * (1 - p) / rollouts))
 
 
 def _cells(folder: Path) -> dict[tuple[tuple[str, int], str], dict]:

@@ -162,10 +162,11 @@ def write_labeled(source: Path, out: Path, reference: str, scope: str, k: int, h
 
 def cell(job: tuple[str, str, int, str, str, str, int, str]) -> dict:
     """Label, retrain and test one (seed, reference, scope), resumable through its marker."""
+    from dataclasses import replace
+
     from olaf.evaluate import evaluate
     from olaf.experiments.config import ExperimentConfig
-    from olaf.retrain import retrain_config
-    from olaf.seeds import EVAL_SEED_BASE, VALIDATION_SEED_BASE
+    from olaf.seeds import EVAL_SEED_BASE
     from olaf.train import train
 
     experiment, task, seed, interactions, reference, scope, k, how = job
@@ -182,12 +183,12 @@ def cell(job: tuple[str, str, int, str, str, str, int, str]) -> dict:
     config = ExperimentConfig.from_dict(json.loads((Path(experiment) / "config.json").read_text()))
     retrain = config.retrain
     demos = Path(experiment) / task / f"seed{seed}" / "pretrain" / "demos.hdf5"
-    train_config = retrain_config(task, [str(demos), str(data)], seed=seed, epochs=retrain.epochs,
-                                  steps_per_epoch=retrain.steps_per_epoch, eval_every=retrain.eval_every,
-                                  eval_n=retrain.eval_n, eval_seed=VALIDATION_SEED_BASE)
+    # the experiment's own BC cell's training (architecture, schedule, recipe), its checkpoint chosen on validation
+    config.retrain = replace(retrain, select="validation", test_n=retrain.test_n or 100)
+    train_config = config.train_config(task, [str(demos), str(data)], seed)
     metrics = train(train_config, folder / key, resume=True, progress=False)
     chosen = folder / key / f"epoch_{metrics['best_epoch']}.pt"
-    result = evaluate(chosen, task, n=retrain.test_n, seed=EVAL_SEED_BASE, progress=False)
+    result = evaluate(chosen, task, n=config.retrain.test_n, seed=EVAL_SEED_BASE, progress=False)
     out = {"seed": seed, "reference": reference, "scope": scope, "k": k, "label": how, **counts,
            "selected_epoch": metrics["best_epoch"], "validation_success_rate": metrics["best_success_rate"],
            "test_success_rate": result.success_rate, "test_outcomes": [int(e["success"]) for e in result.episodes],

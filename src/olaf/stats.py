@@ -145,28 +145,44 @@ def t_quantile(q: float, df: int) -> float:
 
 
 def std_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
-    """The chi-square interval of the standard deviation behind ``values`` (e.g. one success rate
-    per training seed): sd * sqrt((n - 1) / chi2_q) at q = 1 - a/2 and a/2, for normal data; it says
-    how far five runs' std may be from the spread a sixth would see. (NaN, NaN) for fewer than two."""
+    """The chi-square interval of the true standard deviation behind ``values`` (e.g. one success
+    rate per training seed), for normal data: five values' std is itself uncertain, within
+    [0.60, 2.87] x the sample's at 95%. (NaN, NaN) for fewer than two values."""
     values = np.asarray(values, dtype=np.float64).ravel()
+    if len(values) < 2:
+        return math.nan, math.nan
+    return chi2_std_interval(float(values.std(ddof=1)), len(values) - 1, level)
+
+
+def pooled_std(groups: list[np.ndarray]) -> tuple[float, int]:
+    """The standard deviation pooled over ``groups`` (each about its own mean: the root of their
+    variances weighted by degrees of freedom) and its degrees of freedom, sum(n_i - 1)."""
+    groups = [np.asarray(g, dtype=np.float64).ravel() for g in groups]
+    df = sum(len(g) - 1 for g in groups)
+    if df < 1:
+        raise ValueError("a pooled std needs a group of at least two values")
+    return math.sqrt(sum(float(((g - g.mean()) ** 2).sum()) for g in groups) / df), df
+
+
+def chi2_std_interval(std: float, df: int, level: float = 0.95) -> tuple[float, float]:
+    """The chi-square interval of a true std estimated as ``std`` on ``df`` degrees of freedom:
+    std * sqrt(df / chi2_q) at q = 1 - a/2 and a/2."""
     if not 0 < level < 1:
         raise ValueError(f"level must be in (0, 1), got {level}")
-    n = len(values)
-    if n < 2:
-        return math.nan, math.nan
-    sd, tail = float(values.std(ddof=1)), (1 - level) / 2
-    return (sd * math.sqrt((n - 1) / chi2_quantile(1 - tail, n - 1)),
-            sd * math.sqrt((n - 1) / chi2_quantile(tail, n - 1)))
+    tail = (1 - level) / 2
+    return std * math.sqrt(df / chi2_quantile(1 - tail, df)), std * math.sqrt(df / chi2_quantile(tail, df))
 
 
 def chi2_cdf(x: float, df: int) -> float:
     """P(X <= x) for the chi-square distribution with ``df`` degrees of freedom: the regularized lower
     incomplete gamma P(df/2, x/2), by its series (to ~1e-12; no SciPy needed)."""
-    if x < 0 or df < 1:
+    if not x >= 0 or df < 1:  # NaN too
         raise ValueError(f"need x >= 0 and df >= 1, got x={x}, df={df}")
     if x == 0:
         return 0.0
     a, z = df / 2, x / 2
+    if z > a + 40 * math.sqrt(a) + 50:  # past the mean by 40 sd and more: 1 to double precision
+        return 1.0
     term = total = 1.0 / a
     k = 0
     while abs(term) > 1e-15 * abs(total) and k < 10_000:

@@ -13,7 +13,7 @@ import re
 from dataclasses import asdict, dataclass, field, fields
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from olaf.config import strict_from_dict
 from olaf.critic import CRITICS, DEFAULT_CRITIC, TRAITS, critic_traits
@@ -29,6 +29,9 @@ from olaf.policies.weighting import check_scheme
 from olaf.relabel import RelabelConfig
 from olaf.seeds import check_pipeline_seed
 from olaf.users.base import FEEDBACK_KINDS
+
+if TYPE_CHECKING:
+    from olaf.train import TrainConfig
 
 INITS = ("scratch", "pretrained")
 SELECTIONS = ("best", "validation", "last")
@@ -90,7 +93,7 @@ class MethodSpec:
 
 @dataclass
 class RetrainSpec:
-    epochs: int | None = None  # None: the task's pretraining schedule
+    epochs: int | None = None  # None: the pretraining schedule (the task's, or the experiment's `pretrain`)
     steps_per_epoch: int | None = None
     eval_every: int = 10
     eval_n: int = 50
@@ -193,14 +196,7 @@ class ExperimentConfig:
                 raise ConfigError(f"user: {exc}") from None
         check_pretrain(self.pretrain)
         if self.retrain.policy is not None or self.retrain.preset is not None:
-            from olaf.retrain import retrain_config
-
-            for task in self.tasks:  # the retrained architecture at its preset (a bad preset names the known)
-                try:
-                    retrain_config(task, ["demos"], pretrain=self.pretrain, policy=self.retrain.policy,
-                                   preset=self.retrain.preset)
-                except OlafError as exc:
-                    raise ConfigError(f"retrain.preset: {exc}") from None
+            self._check_retrained_policy()
         for key, why in self.reasons.items():
             if not isinstance(why, str) or not why.strip():
                 raise ConfigError(f"reasons.{key} must be a non-empty line saying why, got {why!r}")
@@ -225,9 +221,44 @@ class ExperimentConfig:
                                   f"that writes actions ({', '.join(writers)}); the {settings.critic} critic "
                                   "chooses among one-dimensional moves")
 
+    def _check_retrained_policy(self) -> None:
+        """Refuse a ``retrain.policy`` / ``retrain.preset`` the cells could not train with, at load."""
+        from olaf.retrain import retrain_config
+
+        if self.retrain.init == "pretrained":
+            raise ConfigError("retrain.policy and retrain.preset retrain from scratch: with retrain.init "
+                              "'pretrained' a cell fine-tunes the pretrained policy, its architecture and settings")
+        where = "retrain.preset" if self.retrain.preset is not None else "pretrain.preset (or the task's)"
+        for task in self.tasks:
+            try:
+                retrain_config(task, ["demos"], pretrain=self.pretrain, policy=self.retrain.policy,
+                               preset=self.retrain.preset).policy_config()
+            except OlafError as exc:
+                raise ConfigError(f"{where} for the retrained {self.retrain.policy or 'policy'}: {exc}") from None
+
     def selection(self, method: MethodSpec) -> str:
         """How ``method``'s checkpoint is chosen: its own ``select``, else ``retrain.select``."""
         return method.select or self.retrain.select
+
+    def train_config(self, task: str, data: list[str], seed: int, *, method: MethodSpec | None = None,
+                     init: str | Path | None = None, eval_workers: int = 1) -> TrainConfig:
+        """How a cell of ``method`` (None: BC's, the uniform scheme) retrains on ``data`` with the
+        training seed ``seed``: the one owner of a cell's architecture (``retrain.policy``, else the
+        experiment's pretraining policy), schedule, recipe and checkpoint rule."""
+        from olaf.retrain import retrain_config
+        from olaf.seeds import EVAL_SEED_BASE, VALIDATION_SEED_BASE
+
+        retrain = self.retrain
+        select = retrain.select if method is None else self.selection(method)
+        return retrain_config(
+            task, data, seed=seed, epochs=retrain.epochs, steps_per_epoch=retrain.steps_per_epoch,
+            # "last": no validation rollouts; the last checkpoint is scored on the test rollouts
+            eval_every=0 if select == "last" else retrain.eval_every, eval_n=retrain.eval_n,
+            eval_seed=VALIDATION_SEED_BASE if select == "validation" else EVAL_SEED_BASE, eval_workers=eval_workers,
+            scheme="uniform" if method is None else method.scheme,
+            scheme_options=None if method is None else method.scheme_options, init=init, device=retrain.device,
+            recipe=(method.recipe if method is not None else None) or retrain.recipe, pretrain=self.pretrain,
+            policy=retrain.policy, preset=retrain.preset)
 
     def relabel_settings(self, method: MethodSpec) -> RelabelConfig | None:
         """The method's relabel settings with its critic resolved (None: the method is not relabeled)."""

@@ -222,6 +222,10 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
               + f", N = {config.interactions} "
               f"interaction episodes, K = {config.k}. The pretrained policy is evaluated once "
               f"({config.pretrain_eval_n} rollouts)."
+              + (f" Cells retrain as {retrain.policy or 'the pretrained policy'}"
+                 + (f" (preset {retrain.preset})" if retrain.preset else "")
+                 + ", on the same pretraining and interactions."
+                 if retrain.policy or retrain.preset else "")
               + (" Simulated user: " + ", ".join(f"{k} = {v}" for k, v in config.user.items()) + "."
                  if config.user else ""), ""]
     lines += ["| Method | " + " | ".join(t.capitalize() for t in tasks) + " |",

@@ -24,7 +24,7 @@ from olaf.experiments.layout import Layout
 from olaf.experiments.plan import InteractJob, RelabelJob, Stage, data_key
 from olaf.files import write_json
 from olaf.relabel import RelabelConfig
-from olaf.seeds import EVAL_SEED_BASE, VALIDATION_SEED_BASE, round_seed, train_seed
+from olaf.seeds import EVAL_SEED_BASE, round_seed, train_seed
 
 
 class Interrupted(OlafError):
@@ -95,20 +95,9 @@ def relabel_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
 def _train(ctx: StageContext, task: str, seed: int, method: MethodSpec, data: list[str], out: Path,
            init: Path | None) -> dict[str, Any]:
     """Train on ``data`` into ``out`` (resuming what is there); ``seed`` is the training seed."""
-    from olaf.retrain import retrain_config
     from olaf.train import train
 
-    retrain = ctx.config.retrain
-    select = ctx.config.selection(method)
-    eval_seed = VALIDATION_SEED_BASE if select == "validation" else EVAL_SEED_BASE
-    # "last": no validation rollouts; the last checkpoint is scored on the test rollouts
-    eval_every = 0 if select == "last" else retrain.eval_every
-    config = retrain_config(task, data, seed=seed, epochs=retrain.epochs, steps_per_epoch=retrain.steps_per_epoch,
-                            eval_every=eval_every, eval_n=retrain.eval_n, eval_seed=eval_seed,
-                            eval_workers=ctx.rollouts.workers, scheme=method.scheme,
-                            scheme_options=method.scheme_options, init=init, device=retrain.device,
-                            recipe=method.recipe or retrain.recipe, pretrain=ctx.config.pretrain,
-                            policy=retrain.policy, preset=retrain.preset)
+    config = ctx.config.train_config(task, data, seed, method=method, init=init, eval_workers=ctx.rollouts.workers)
     return train(config, out, resume=True, progress=ctx.progress, rollouts=ctx.rollouts)
 
 
