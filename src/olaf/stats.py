@@ -17,6 +17,7 @@ pretrained policy's, over its evaluation rollouts).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -135,12 +136,17 @@ def t_quantile(q: float, df: int) -> float:
     CDF (Simpson's rule on the density; to ~1e-6, no SciPy needed)."""
     if not 0.5 <= q < 1 or df < 1:
         raise ValueError(f"need 0.5 <= q < 1 and df >= 1, got q={q}, df={df}")
-    low, high = 0.0, 1.0
-    while t_cdf(high, df) < q:
+    return _invert(lambda t: t_cdf(t, df), q, 1.0, steps=60)
+
+
+def _invert(cdf: Callable[[float], float], q: float, high: float, steps: int) -> float:
+    """The x >= 0 where the increasing ``cdf`` reaches ``q``: double ``high`` until it does, then bisect."""
+    low = 0.0
+    while cdf(high) < q:
         high *= 2
-    for _ in range(60):
+    for _ in range(steps):
         mid = (low + high) / 2
-        low, high = (mid, high) if t_cdf(mid, df) < q else (low, mid)
+        low, high = (mid, high) if cdf(mid) < q else (low, mid)
     return (low + high) / 2
 
 
@@ -196,13 +202,7 @@ def chi2_quantile(q: float, df: int) -> float:
     """The chi-square quantile for ``0 < q < 1`` by bisection on :func:`chi2_cdf`."""
     if not 0 < q < 1 or df < 1:
         raise ValueError(f"need 0 < q < 1 and df >= 1, got q={q}, df={df}")
-    low, high = 0.0, float(df)
-    while chi2_cdf(high, df) < q:
-        high *= 2
-    for _ in range(100):
-        mid = (low + high) / 2
-        low, high = (mid, high) if chi2_cdf(mid, df) < q else (low, mid)
-    return (low + high) / 2
+    return _invert(lambda x: chi2_cdf(x, df), q, float(df), steps=100)
 
 
 def mcnemar_exact(a: np.ndarray, b: np.ndarray) -> float:
