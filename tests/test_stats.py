@@ -191,3 +191,5 @@ def test_a_pooled_std_weights_each_cells_variance_by_its_degrees_of_freedom() ->
     assert pooled_std([one]) == (pytest.approx(one.std(ddof=1)), 4)
     with pytest.raises(ValueError, match="at least two"):
         pooled_std([np.array([1.0])])
+    with pytest.raises(ValueError, match="must each hold a value"):
+        pooled_std([one, np.array([])])

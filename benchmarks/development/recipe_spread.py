@@ -12,9 +12,10 @@ bound a stable recipe must meet, max(5, 1.5 x floor); and what the training seed
 floor, sqrt(max(0, std^2 - floor^2)). Then, per retrained policy and recipe, the std pooled over
 every cell of the FOLDERs it trained (variances weighted by degrees of freedom, with its chi-square
 interval on the pooled degrees of freedom) beside the pooled rollout floor and the mean bound: one
-cell's five runs cannot show a std below the bound, the pool can. The paired differences are the
-first FOLDER's. ``--write`` writes FOLDER/spread.json:
-``[{"task", "method", "recipe", "recipe_name", "test_rollouts", "test_success": [0-100 per run]}]``,
+cell's five runs show a std below the bound only under bound / 2.87, the pool narrows that. The
+paired differences are the first FOLDER's. ``--write`` writes FOLDER/spread.json:
+``[{"task", "seed", "method", "recipe", "recipe_name", "policy", "test_rollouts", "test_success": [0-100 per
+run]}]`` (``"recipe"`` names the recipe alone: cells of either policy can be ``"default"``),
 with the shipped default recipe (``olaf.policies.recipe.DEFAULT_RECIPE`` at its
 ``DEFAULT_CHECKPOINT``, the task's schedule) called ``"default"``: the weight average's last
 checkpoint since 2026-12-20; the archives made before name the plain recipe with validation choice

@@ -29,7 +29,8 @@ def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Pat
     """The training config for retraining on ``data`` (demos first, then interaction datasets), optimized
     with the named ``recipe`` (olaf.policies.recipe.RECIPES). ``pretrain`` replaces the task's
     pretraining settings as an experiment's ``pretrain`` does; ``policy`` retrains another architecture
-    than the pretrained one (at its ``preset``, by default the task's)."""
+    than the pretrained one (or than ``like``'s), at ``preset``, by default the pretraining's (the
+    task's, or ``pretrain``'s); ``preset`` alone keeps the architecture and drops its other settings."""
     settings = pretrain_defaults(task, **(pretrain or {}))
     if like is not None:
         from olaf.policies.checkpoint import load_policy

@@ -164,6 +164,8 @@ def pooled_std(groups: list[np.ndarray]) -> tuple[float, int]:
     """The standard deviation pooled over ``groups`` (each about its own mean: the root of their
     variances weighted by degrees of freedom) and its degrees of freedom, sum(n_i - 1)."""
     groups = [np.asarray(g, dtype=np.float64).ravel() for g in groups]
+    if any(len(g) == 0 for g in groups):
+        raise ValueError("a pooled std's groups must each hold a value")
     df = sum(len(g) - 1 for g in groups)
     if df < 1:
         raise ValueError("a pooled std needs a group of at least two values")
