@@ -7,7 +7,8 @@ each window step), for every other relabeling of the same interactions: over the
 relabeled, the mean translation distance to the teacher's action before (the policy's) and after
 the relabel, the share of that distance the relabel removes, and the cosine between the relabel's
 change and the change the teacher would make (1: the same direction); the same distance for the
-rotation (axes 3-5: the teacher's mean |rotation| beside it, before and after); and the share of
+rotation (axes 3-5: the teacher's mean |rotation| beside it, before and after) and the mean |yaw|
+(axis 5) of the teacher's and of the policy's action; and the share of
 those steps whose gripper command (open or closed) is the teacher's, before and after, and the
 share where the teacher closes and the relabel leaves the gripper open. Reads the folder only.
 """
@@ -39,15 +40,15 @@ def main() -> None:
         raise SystemExit(f"{here}: no teacher relabeling")
     teacher = load(teachers[0])
     print("| relabeling | steps | distance before | after | removed | cosine with the teacher's change "
-          "| teacher's rotation | rotation distance before | after "
+          "| teacher's rotation | rotation distance before | after | teacher's yaw | policy's yaw "
           "| gripper as the teacher's: before | after | teacher closes, relabel open |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for path in sorted(here.glob("*__relabel_*.hdf5")):
         if path == teachers[0]:
             continue
         mine = load(path)
         before, after, cosines, grip_before, grip_after, missed = [], [], [], [], [], []
-        turn, turn_before, turn_after = [], [], []
+        turn, turn_before, turn_after, yaw, own_yaw = [], [], [], [], []
         for name, (actions, original, status) in mine.items():
             wanted, _, t_status = teacher[name]
             both = (status == 1) & (t_status == 1)
@@ -56,6 +57,8 @@ def main() -> None:
             grip_after += list((actions[both, 6] > 0) == (wanted[both, 6] > 0))
             missed += list((wanted[both, 6] > 0) & (actions[both, 6] <= 0))
             turn += list(np.linalg.norm(wanted[both, 3:6], axis=1))
+            yaw += list(np.abs(wanted[both, 5]))
+            own_yaw += list(np.abs(original[both, 5]))
             turn_before += list(np.linalg.norm(original[both, 3:6] - wanted[both, 3:6], axis=1))
             turn_after += list(np.linalg.norm(actions[both, 3:6] - wanted[both, 3:6], axis=1))
             before += list(np.linalg.norm(o - w, axis=1))
@@ -68,6 +71,7 @@ def main() -> None:
         key = path.name.split("__relabel_")[1].removesuffix(".hdf5")
         print(f"| {key} | {len(before)} | {b:.2f} | {a:.2f} | {(b - a) / b:.0%} | {np.mean(cosines):+.2f} "
               f"| {np.mean(turn):.2f} | {np.mean(turn_before):.2f} | {np.mean(turn_after):.2f} "
+              f"| {np.mean(yaw):.2f} | {np.mean(own_yaw):.2f} "
               f"| {np.mean(grip_before):.0%} | {np.mean(grip_after):.0%} | {np.mean(missed):.0%} |")
 
 
