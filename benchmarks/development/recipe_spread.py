@@ -25,10 +25,12 @@ checkpoint since 2026-12-20; the archives made before name the plain recipe with
 from __future__ import annotations
 
 import argparse
+import functools
 from pathlib import Path
 
 import numpy as np
 
+from olaf.experiments.config import ExperimentConfig
 from olaf.experiments.report import collect_results, open_report
 from olaf.files import write_json
 from olaf.policies.recipe import DEFAULT_CHECKPOINT, DEFAULT_RECIPE
@@ -36,11 +38,17 @@ from olaf.retrain import retrain_config
 from olaf.stats import chi2_std_interval, paired_bootstrap, pooled_std, std_interval
 
 
-def spread_rows(folder: Path) -> list[dict]:
+@functools.cache
+def _report(folder: Path) -> tuple[ExperimentConfig, dict]:
+    """A folder's config and results, read once however many tables ask for them."""
     config, layout = open_report(folder)
+    return config, collect_results(config, layout)
+
+
+def spread_rows(folder: Path) -> list[dict]:
+    config, results = _report(folder)
     if config.retrain.train_runs < 2:
         raise SystemExit(f"{folder}: one training run per cell (retrain.train_runs {config.retrain.train_runs})")
-    results = collect_results(config, layout)
     rows = []
     for task in config.tasks:
         for method in config.methods:
@@ -81,7 +89,7 @@ def main() -> None:
         values = np.array(row["test_success"])
         mean, std = values.mean(), values.std(ddof=1)
         floor = _floor(mean, row["test_rollouts"])
-        bound = max(5.0, 1.5 * floor)
+        bound = _bound(floor)
         adds = np.sqrt(max(0.0, std ** 2 - floor ** 2))
         per_run = " / ".join(f"{v:.0f}" for v in values)
         low, high = std_interval(values)
@@ -98,7 +106,7 @@ def main() -> None:
         low, high = chi2_std_interval(std, df)
         floors = [_floor(np.mean(c["test_success"]), c["test_rollouts"]) for c in cells]
         floor = float(np.sqrt(np.mean(np.square(floors))))
-        bound = float(np.mean([max(5.0, 1.5 * f) for f in floors]))
+        bound = float(np.mean([_bound(f) for f in floors]))
         print(f"| {policy} | {name} | {len(cells)} | {std:.1f} [{low:.1f}, {high:.1f}] | {df} | {floor:.1f} "
               f"| {bound:.1f} |")
     folder = args.folders[0]
@@ -130,10 +138,14 @@ def _floor(mean: float, rollouts: int) -> float:
     return float(100 * np.sqrt(p * (1 - p) / rollouts))
 
 
+def _bound(floor: float) -> float:
+    """The spread a stable recipe must stay within at a rollout floor of ``floor`` points."""
+    return max(5.0, 1.5 * floor)
+
+
 def _cells(folder: Path) -> dict[tuple[tuple[str, int], str], dict]:
     """((task, seed), method) -> the cell's results, in the config's order."""
-    config, layout = open_report(folder)
-    results = collect_results(config, layout)
+    config, results = _report(folder)
     return {((c["task"], c["seed"]), c["method"]): c
             for m in config.methods for c in results["cells"] if c["method"] == m.name}
 
