@@ -233,6 +233,12 @@ def test_cells_retrain_the_experiments_own_pretraining_policy_or_the_one_retrain
     other = retrained({"retrain": {"policy": "transformer-gmm", "epochs": 2}})  # pretrained mlp, retrained transformer
     assert (other.policy, other.preset) == ("transformer-gmm", "cpu")
     assert other.policy_config().embed_dim == 256
+    from olaf.seeds import VALIDATION_SEED_BASE
+
+    chosen = load_config("tiny", {"retrain": {"select": "last", "test_n": 10}})
+    assert chosen.train_config("can", ["d.hdf5"], 0).eval_every == 0  # "last": no validation rollouts
+    forced = chosen.train_config("can", ["d.hdf5"], 0, select="validation")  # a caller's own checkpoint rule
+    assert forced.eval_seed == VALIDATION_SEED_BASE and forced.eval_every == chosen.retrain.eval_every
     paper_sized = retrained({"retrain": {"preset": "gpu"}})  # the pretrained architecture at another preset
     assert (paper_sized.policy, paper_sized.preset) == ("mlp-gmm", "gpu")
     with pytest.raises(OlafError, match="retrain.policy: unknown policy 'mlp'; known: mlp-gmm, transformer-gmm"):

@@ -162,8 +162,6 @@ def write_labeled(source: Path, out: Path, reference: str, scope: str, k: int, h
 
 def cell(job: tuple[str, str, int, str, str, str, int, str]) -> dict:
     """Label, retrain and test one (seed, reference, scope), resumable through its marker."""
-    from dataclasses import replace
-
     from olaf.evaluate import evaluate
     from olaf.experiments.config import ExperimentConfig
     from olaf.seeds import EVAL_SEED_BASE
@@ -181,11 +179,9 @@ def cell(job: tuple[str, str, int, str, str, str, int, str]) -> dict:
     counts = write_labeled(Path(experiment) / task / f"seed{seed}" / f"{interactions}.hdf5", data, reference, scope, k,
                            how)
     config = ExperimentConfig.from_dict(json.loads((Path(experiment) / "config.json").read_text()))
-    retrain = config.retrain
     demos = Path(experiment) / task / f"seed{seed}" / "pretrain" / "demos.hdf5"
     # the experiment's own BC cell's training (architecture, schedule, recipe), its checkpoint chosen on validation
-    config.retrain = replace(retrain, select="validation", test_n=retrain.test_n or 100)
-    train_config = config.train_config(task, [str(demos), str(data)], seed)
+    train_config = config.train_config(task, [str(demos), str(data)], seed, select="validation")
     metrics = train(train_config, folder / key, resume=True, progress=False)
     chosen = folder / key / f"epoch_{metrics['best_epoch']}.pt"
     result = evaluate(chosen, task, n=config.retrain.test_n, seed=EVAL_SEED_BASE, progress=False)

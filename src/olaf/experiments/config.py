@@ -241,15 +241,16 @@ class ExperimentConfig:
         return method.select or self.retrain.select
 
     def train_config(self, task: str, data: list[str], seed: int, *, method: MethodSpec | None = None,
-                     init: str | Path | None = None, eval_workers: int = 1) -> TrainConfig:
+                     init: str | Path | None = None, eval_workers: int = 1, select: str | None = None) -> TrainConfig:
         """How a cell of ``method`` (None: BC's, the uniform scheme) retrains on ``data`` with the
         training seed ``seed``: the one owner of a cell's architecture (``retrain.policy``, else the
-        experiment's pretraining policy), schedule, recipe and checkpoint rule."""
+        experiment's pretraining policy), schedule, recipe and checkpoint rule (``select`` replaces
+        the method's)."""
         from olaf.retrain import retrain_config
         from olaf.seeds import EVAL_SEED_BASE, VALIDATION_SEED_BASE
 
         retrain = self.retrain
-        select = retrain.select if method is None else self.selection(method)
+        select = select or (retrain.select if method is None else self.selection(method))
         return retrain_config(
             task, data, seed=seed, epochs=retrain.epochs, steps_per_epoch=retrain.steps_per_epoch,
             # "last": no validation rollouts; the last checkpoint is scored on the test rollouts
