@@ -245,8 +245,16 @@ def test_cells_retrain_the_experiments_own_pretraining_policy_or_the_one_retrain
         load_config("tiny", {"retrain": {"policy": "mlp"}})
     with pytest.raises(OlafError, match=r"tiny: retrain.preset for the retrained transformer-gmm: unknown preset 'bi"):
         load_config("tiny", {"retrain": {"policy": "transformer-gmm", "preset": "big"}})
-    with pytest.raises(OlafError, match="retrain.policy and retrain.preset retrain from scratch"):
+    with pytest.raises(OlafError, match="retrain.policy, retrain.preset and retrain.settings retrain from scratch"):
         load_config("tiny", {"retrain": {"policy": "transformer-gmm", "init": "pretrained"}})
+    # one setting replaced on top of the retrained architecture's preset, the others the preset's
+    faster = retrained({"retrain": {"policy": "transformer-gmm", "settings": {"lr": 3e-4}}})
+    assert faster.policy_config().lr == 3e-4 and faster.policy_config().embed_dim == 256
+    assert retrained({"retrain": {"settings": {"lr": 3e-4}}}).policy_config().lr == 3e-4  # the task's mlp
+    with pytest.raises(OlafError, match=r"tiny: retrain.settings for the retrained transformer-gmm: .*lrr"):
+        load_config("tiny", {"retrain": {"policy": "transformer-gmm", "settings": {"lrr": 3e-4}}})
+    with pytest.raises(OlafError, match="retrain.settings retrain from scratch"):
+        load_config("tiny", {"retrain": {"settings": {"lr": 3e-4}, "init": "pretrained"}})
 
 
 def test_the_page_retrains_the_taught_policys_architecture_unless_told_another(can_policy: Path) -> None:

@@ -42,6 +42,7 @@ def main() -> None:
         print(f"  yaw: {turning.mean():.0%} of steps turn, median |a| {np.median(np.abs(actions[turning, 5])):.2f}")
         if args.task:
             first_close(path, args.task)
+            yaw_profile(path, args.task)
 
 
 def first_close(path: str, task: str) -> None:
@@ -71,6 +72,45 @@ def first_close(path: str, task: str) -> None:
           "percentiles 10/50/90:")
     print("    sideways", np.percentile(sideways, [10, 50, 90]).round(1),
           " above", np.percentile(above, [10, 50, 90]).round(1))
+
+
+YAW_BINS = (0, 2, 5, 10, 20, 40, 90)  # |yaw error| bins, degrees
+
+
+def yaw_profile(path: str, task: str) -> None:
+    """The demos' yaw action against the yaw error the state text shows: the stage object's angle
+    minus the gripper's, modulo a half turn (the parallel gripper's symmetry), on the steps whose
+    text scene gives the stage object an angle and shows the robot not holding it."""
+    from olaf.critic.intent import wrap_degrees
+    from olaf.critic.scene import text_only_scene
+    from olaf.envs import make_env
+
+    env = make_env(task)
+    errors, yaws = [], []
+    try:
+        with open_dataset(path) as f:
+            for name in episode_names(f):
+                episode = read_episode(f["data"][name])
+                for i in range(len(episode.actions)):
+                    env.set_state(episode.states[i])
+                    scene = text_only_scene(task, env.state_text())
+                    key = scene.landmark(scene.stage_target)
+                    if scene.holding or key is None or key not in scene.yaws:
+                        continue
+                    errors.append(wrap_degrees(scene.yaws[key] - scene.robot_yaw, 180.0))
+                    yaws.append(float(episode.actions[i, 5]))
+    finally:
+        env.close()
+    if not errors:
+        print("  yaw profile: no demo step's text gives the stage object an angle")
+        return
+    err, yaw = np.abs(np.array(errors)), np.array(yaws) * np.sign(errors)  # yaw > 0: turns toward the angle
+    print(f"  yaw toward the stage object's angle ({len(err)} steps not holding, with an angle): "
+          "|error| bin (deg) -> steps, median yaw action toward it")
+    for lo, hi in zip(YAW_BINS, YAW_BINS[1:]):
+        rows = (err >= lo) & (err < hi)
+        if rows.any():
+            print(f"    [{lo}, {hi}): {rows.sum()} steps, median {np.median(yaw[rows]):+.2f}")
 
 
 if __name__ == "__main__":

@@ -55,12 +55,12 @@ WINDOWS = ("each", "stop")
 RULES = ("paper", "grounded", "teacher")
 # The order a results key names the settings in (olaf.experiments); every field is listed.
 _KEY_ORDER = ("critic", "proposal", "mode", "scale", "feedback", "k", "window", "protocol", "temperature", "rule",
-              "other", "gripper", "reference")
+              "other", "gripper", "yaw", "reference")
 _KEY_ALWAYS = ("critic", "proposal", "mode", "scale")
 _KEY_TOKENS = {"critic": str, "proposal": lambda v: v.replace("+", "_"), "mode": str, "scale": lambda v: f"s{v:g}",
                "feedback": lambda v: "nofb", "k": lambda v: f"k{v}", "window": lambda v: f"win{v}", "protocol": str,
                "temperature": lambda v: f"t{v:g}", "rule": str, "other": lambda v: f"other{v}",
-               "gripper": lambda v: f"grip{v}",
+               "gripper": lambda v: f"grip{v}", "yaw": lambda v: f"yaw{v}",
                "reference": lambda v: f"ref{v}"}
 
 
@@ -92,6 +92,10 @@ class RelabelConfig:
     # the grounded rule's gripper where the words name none: "keep" (the policy's) or "scene" (closed where
     # the text shows the robot holding the object or at it; olaf.critic.ground.GRIPPER_RULES)
     gripper: str = "keep"
+    # the grounded rule's yaw where the words name no turn: "keep" (the policy's) or "object" (toward the
+    # stage object's angle in the text before the robot holds it, at the demos' yaw profile;
+    # olaf.critic.ground.YAW_RULES)
+    yaw: str = "keep"
 
     def __post_init__(self) -> None:
         if self.critic is not None:
@@ -108,7 +112,7 @@ class RelabelConfig:
             raise OlafError(f"unknown window {self.window!r}; known: {', '.join(WINDOWS)}")
         if self.rule not in RULES:
             raise OlafError(f"unknown relabel rule {self.rule!r}; known: {', '.join(RULES)}")
-        from olaf.critic.ground import GRIPPER_RULES, OTHER_AXES
+        from olaf.critic.ground import GRIPPER_RULES, OTHER_AXES, YAW_RULES
 
         if self.other not in OTHER_AXES:
             raise OlafError(f"unknown setting other {self.other!r} for the grounded rule; "
@@ -116,6 +120,8 @@ class RelabelConfig:
         if self.gripper not in GRIPPER_RULES:
             raise OlafError(f"unknown setting gripper {self.gripper!r} for the grounded rule; "
                             f"known: {', '.join(GRIPPER_RULES)}")
+        if self.yaw not in YAW_RULES:
+            raise OlafError(f"unknown setting yaw {self.yaw!r} for the grounded rule; known: {', '.join(YAW_RULES)}")
         if self.rule == "grounded" and self.critic is not None and critic_traits(self.critic).writes_actions:
             raise OlafError(f"the grounded rule grounds a reader's intent; the {self.critic} critic writes actions "
                             "(use embedded, keyword or oracle)")
@@ -211,7 +217,7 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
                 _log(audit, name, j, i, query, decisions[i], flags)
         ruled = teacher  # a full action per step, where the rule gives one
         if config.rule == "grounded" and steps:
-            decisions, ruled = _grounded(env, episode, steps, decisions, config.other, config.gripper)
+            decisions, ruled = _grounded(env, episode, steps, decisions, config.other, config.gripper, config.yaw)
         failed = [i for i in steps if not decisions[i].ok]
         for i in steps:
             d = decisions[i]
@@ -259,7 +265,7 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
 
 
 def _grounded(env: TaskEnv, episode: Episode, steps: list[int], decisions: dict[int, Decision],
-              other: str, gripper: str = "keep") -> tuple[dict[int, Decision], dict[int, np.ndarray]]:
+              other: str, gripper: str = "keep", yaw: str = "keep") -> tuple[dict[int, Decision], dict[int, np.ndarray]]:
     """The window's decisions (a step the rule cannot ground becomes a failed one) and each grounded
     step's action: the reader's intent grounded in the step's scene rebuilt from its state text alone."""
     from olaf.critic.ground import grounded_action
@@ -280,7 +286,7 @@ def _grounded(env: TaskEnv, episode: Episode, steps: list[int], decisions: dict[
         if not isinstance(intent, dict):
             out[i] = Decision(False, error="the grounded rule needs the reader's intent", audit=d.audit)
             continue
-        action = grounded_action(Intent(**intent), scenes[i], anchor, episode.actions[i], other, end, gripper)
+        action = grounded_action(Intent(**intent), scenes[i], anchor, episode.actions[i], other, end, gripper, yaw)
         if action is None:
             out[i] = Decision(False, error="the state text gives nothing to ground the intent in", audit=d.audit)
         else:

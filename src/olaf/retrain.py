@@ -25,12 +25,14 @@ def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Pat
                    scheme_options: dict[str, float] | None = None, init: str | Path | None = None,
                    allow_incomplete: bool = False, device: str = "auto",
                    recipe: str = DEFAULT_RECIPE, pretrain: dict[str, Any] | None = None,
-                   policy: str | None = None, preset: str | None = None) -> TrainConfig:
+                   policy: str | None = None, preset: str | None = None,
+                   policy_settings: dict[str, Any] | None = None) -> TrainConfig:
     """The training config for retraining on ``data`` (demos first, then interaction datasets), optimized
     with the named ``recipe`` (olaf.policies.recipe.RECIPES). ``pretrain`` replaces the task's
     pretraining settings as an experiment's ``pretrain`` does; ``policy`` retrains another architecture
     than the pretrained one (or than ``like``'s), at ``preset``, by default the pretraining's (the
-    task's, or ``pretrain``'s); ``preset`` alone keeps the architecture and drops its other settings."""
+    task's, or ``pretrain``'s); ``preset`` alone keeps the architecture and drops its other settings;
+    ``policy_settings`` replaces single policy settings (e.g. the learning rate) on top of all that."""
     settings = pretrain_defaults(task, **(pretrain or {}))
     if like is not None:
         from olaf.policies.checkpoint import load_policy
@@ -43,6 +45,7 @@ def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Pat
         policy_name, preset_name, overrides = policy, settings.preset, {}
     if preset is not None:
         preset_name, overrides = preset, {}
+    overrides = {**overrides, **(policy_settings or {})}
     return TrainConfig(data=[str(d) for d in data], policy=policy_name, preset=preset_name, policy_overrides=overrides,
                        seed=seed, epochs=epochs or settings.epochs,
                        steps_per_epoch=steps_per_epoch or settings.steps_per_epoch, eval_every=eval_every,

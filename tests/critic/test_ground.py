@@ -78,6 +78,35 @@ def test_the_scene_gripper_closes_where_the_text_shows_the_robot_at_the_object()
         grounded_action(Intent("keep", "up"), held, held, ORIGINAL, gripper="teacher")
 
 
+def _square(robot_yaw: float, handle_yaw: float, holding: bool = False):
+    text = (f"Robot Position: [2 -25 95]\nRobot Angles: [0 0 {robot_yaw}]\nHandle Position: [-4 10 83]\n"
+            f"Handle Angles: [0 0 {handle_yaw}]\nNut Position: [-8 10 83]\nPeg Position: [22 10 85]\n"
+            "Gripper Opening: [71]")
+    scene = scene_from_state(parse_state_text(text), {"rod": "peg"}, stage="approach", stage_target="handle",
+                             stage_purpose="get above the nut's handle", holding=holding)
+    return scene
+
+
+def test_the_object_yaw_turns_toward_the_stage_objects_angle_in_the_text() -> None:
+    original = ORIGINAL.copy()  # the policy turns +0.1, whatever the handle's angle
+    for robot, handle, sense in ((10, 40, 1), (10, -20, -1), (80, -80, 1), (-30, 120, -1)):  # 180-degree symmetry
+        here = _square(robot, handle)
+        for intent in (Intent("keep", "left"), Intent("keep", "toward", "handle"), Intent("keep", "none")):
+            action = grounded_action(intent, here, here, original, other="object", yaw="object")
+            assert sense * action[5] > 0.4, (robot, handle, intent)  # >= 20 degrees away: about full speed
+            assert grounded_action(intent, here, here, original, other="object")[5] == original[5]  # keep
+    near = grounded_action(Intent("keep", "none"), _square(10, 15), _square(10, 15), original, yaw="object")
+    assert 0.2 < near[5] < 0.3  # 5 degrees away: the demos' proportional range (5 / YAW_FULL_DEG)
+    held = _square(10, 60, holding=True)  # holding: the text says nothing of the angle to carry it at
+    assert grounded_action(Intent("keep", "up"), held, held, original, yaw="object")[5] == original[5]
+    can = _scene((2, -25, 89))  # no angle in the text: the policy's yaw stays
+    assert grounded_action(Intent("keep", "left"), can, can, original, yaw="object")[5] == original[5]
+    cw = grounded_action(Intent("keep", "rotate_cw"), _square(10, 60), _square(10, 60), original, yaw="object")
+    assert cw[5] < 0  # words that name the turn win
+    with pytest.raises(ValueError, match="yaw must be one of"):
+        grounded_action(Intent("keep", "up"), held, held, original, yaw="teacher")
+
+
 @pytest.mark.parametrize("gripper", ["keep", "scene"])
 def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_path: Path,
                                                     monkeypatch: pytest.MonkeyPatch, gripper: str) -> None:

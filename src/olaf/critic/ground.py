@@ -21,6 +21,11 @@ machine or any simulator state the text does not carry.
   No motion named ("don't close yet") is "toward the stage's object".
 - A turn: the yaw toward the named (or stage's) object's angle, at the demos' yaw speed;
   clockwise / counterclockwise at that speed.
+- The yaw where the words name no turn: ``yaw`` decides: ``keep`` the policy's own, or ``object``:
+  toward the stage object's angle in the text (modulo a half turn, the parallel gripper's symmetry)
+  while the text shows the robot not holding it, at the demos' yaw profile (``YAW_FULL_DEG``); with
+  ``object``, a turn toward an object follows the same profile. Where the text gives the object no
+  angle (Can), the policy's yaw stays.
 - The gripper: the intent's command. Where the words name none ("keep"), ``gripper`` decides:
   ``keep`` the policy's own command, or ``scene``: closed where the text shows the robot holding
   the object or at it (within ``GRASP_XY_CM`` sideways and ``GRASP_ABOVE_CM`` above its position,
@@ -35,7 +40,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from olaf.critic.intent import DIRECTIONS, SIDEWAYS_CM, Intent, turn
+from olaf.critic.intent import DIRECTIONS, SIDEWAYS_CM, Intent, turn, wrap_degrees
 from olaf.critic.proposals import gripper_value
 from olaf.critic.scene import HOVER_CM, Scene
 
@@ -45,6 +50,12 @@ SLOW_CM = 3.0  # a goal nearer than this: the command shrinks linearly to 0
 DISPLACEMENT_CM = 5.0  # how far a direction asks to go from where the window began, with no object that way
 OTHER_AXES = ("hold", "original", "zero", "object")
 GRIPPER_RULES = ("keep", "scene")
+YAW_RULES = ("keep", "object")
+# The demos' yaw action against the yaw error the state text shows (the stage object's angle minus the
+# gripper's, modulo 180 degrees, not holding): median +0.13 at 2-5 degrees, +0.35 at 5-10, +0.74 at 10-20,
+# +1.00 beyond 20 (Square, development seed 94's 80 demos, 4106 steps; benchmarks/development/demo_speed.py
+# --task square, 2026-12-20): full speed from this error, proportional below it
+YAW_FULL_DEG = 20.0
 # Where Can's scripted demos first close, over the stage's object in the state text (20 demos, development
 # seed 93; benchmarks/development/demo_speed.py --task can): sideways 0.9 / 1.4 / 3.2 cm (10th / 50th / 90th
 # percentile), 0 to 3 cm above it. On that seed's window steps the scene gripper agrees with the teacher's
@@ -103,8 +114,19 @@ def scene_gripper(scene: Scene) -> float:
     return 1.0 if scene.holding or at_object(scene) else -1.0
 
 
+def yaw_toward(scene: Scene, name: str | None = None) -> float | None:
+    """The yaw command toward the named (or the stage's) object's angle in the text, modulo a half
+    turn, at the demos' profile; None where the text gives that object no angle."""
+    key = scene.landmark(name) or scene.landmark(scene.stage_target)
+    if key is None or key not in scene.yaws:
+        return None
+    error = wrap_degrees(scene.yaws[key] - scene.robot_yaw, 180.0)
+    return float(np.clip(error / YAW_FULL_DEG, -1.0, 1.0))
+
+
 def grounded_action(intent: Intent, scene: Scene, anchor: Scene, original: np.ndarray,
-                    other: str = "hold", end: Scene | None = None, gripper: str = "keep") -> np.ndarray | None:
+                    other: str = "hold", end: Scene | None = None, gripper: str = "keep",
+                    yaw: str = "keep") -> np.ndarray | None:
     """The relabeled 7-D action for a window step whose text scene is ``scene`` (``anchor``: the
     window's first step's, ``end`` its last step's; None: ``scene``), or None where the text gives
     nothing to ground the intent in (no such object, no angle to turn toward)."""
@@ -112,6 +134,8 @@ def grounded_action(intent: Intent, scene: Scene, anchor: Scene, original: np.nd
         raise ValueError(f"other must be one of {OTHER_AXES}, got {other!r}")
     if gripper not in GRIPPER_RULES:
         raise ValueError(f"gripper must be one of {GRIPPER_RULES}, got {gripper!r}")
+    if yaw not in YAW_RULES:
+        raise ValueError(f"yaw must be one of {YAW_RULES}, got {yaw!r}")
     original = np.asarray(original, dtype=np.float64)
     action = original.copy()
     if intent.gripper == "keep" and gripper == "scene":
@@ -152,11 +176,18 @@ def grounded_action(intent: Intent, scene: Scene, anchor: Scene, original: np.nd
         move = turn(scene, intent.target)
         if move is None:
             return None
-        action[5] = move[1] * YAW_SPEED
+        profiled = yaw_toward(scene, intent.target) if yaw == "object" else None
+        action[5] = move[1] * YAW_SPEED if profiled is None else profiled
         others(set())
+        return np.clip(action, -1.0, 1.0)
     else:  # toward an object, or no motion named: on with the stage
         move = _toward(scene, intent.target)
         if move is None:
             return None
         action[:3] = move
+    if yaw == "object" and not scene.holding and (intent.motion not in DIRECTIONS
+                                                  or DIRECTIONS[intent.motion][0] != "yaw"):
+        toward = yaw_toward(scene)
+        if toward is not None:
+            action[5] = toward
     return np.clip(action, -1.0, 1.0)

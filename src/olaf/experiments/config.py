@@ -114,6 +114,9 @@ class RetrainSpec:
     # architecture on the same pretraining and interactions
     policy: str | None = None
     preset: str | None = None
+    # the retrained policy's settings replacing its preset's (e.g. {"lr": 0.0003}): a study of one
+    # setting on the same pretraining and interactions; {}: the preset's own
+    settings: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.init not in INITS:
@@ -195,7 +198,7 @@ class ExperimentConfig:
             except (TypeError, ValueError, OlafError) as exc:
                 raise ConfigError(f"user: {exc}") from None
         check_pretrain(self.pretrain)
-        if self.retrain.policy is not None or self.retrain.preset is not None:
+        if self.retrain.policy is not None or self.retrain.preset is not None or self.retrain.settings:
             self._check_retrained_policy()
         for key, why in self.reasons.items():
             if not isinstance(why, str) or not why.strip():
@@ -222,17 +225,19 @@ class ExperimentConfig:
                                   "chooses among one-dimensional moves")
 
     def _check_retrained_policy(self) -> None:
-        """Refuse a ``retrain.policy`` / ``retrain.preset`` the cells could not train with, at load."""
+        """Refuse a ``retrain.policy`` / ``preset`` / ``settings`` the cells could not train with, at load."""
         from olaf.retrain import retrain_config
 
         if self.retrain.init == "pretrained":
-            raise ConfigError("retrain.policy and retrain.preset retrain from scratch: with retrain.init "
-                              "'pretrained' a cell fine-tunes the pretrained policy, its architecture and settings")
-        where = "retrain.preset" if self.retrain.preset is not None else "pretrain.preset (or the task's)"
+            raise ConfigError("retrain.policy, retrain.preset and retrain.settings retrain from scratch: with "
+                              "retrain.init 'pretrained' a cell fine-tunes the pretrained policy, its architecture "
+                              "and settings")
+        where = ("retrain.settings" if self.retrain.settings else "retrain.preset" if self.retrain.preset is not None
+                 else "pretrain.preset (or the task's)")
         for task in self.tasks:
             try:
                 retrain_config(task, ["demos"], pretrain=self.pretrain, policy=self.retrain.policy,
-                               preset=self.retrain.preset).policy_config()
+                               preset=self.retrain.preset, policy_settings=self.retrain.settings).policy_config()
             except OlafError as exc:
                 raise ConfigError(f"{where} for the retrained {self.retrain.policy or 'policy'}: {exc}") from None
 
@@ -259,7 +264,7 @@ class ExperimentConfig:
             scheme="uniform" if method is None else method.scheme,
             scheme_options=None if method is None else method.scheme_options, init=init, device=retrain.device,
             recipe=(method.recipe if method is not None else None) or retrain.recipe, pretrain=self.pretrain,
-            policy=retrain.policy, preset=retrain.preset)
+            policy=retrain.policy, preset=retrain.preset, policy_settings=retrain.settings)
 
     def relabel_settings(self, method: MethodSpec) -> RelabelConfig | None:
         """The method's relabel settings with its critic resolved (None: the method is not relabeled)."""

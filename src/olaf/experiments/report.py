@@ -224,8 +224,9 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
               f"({config.pretrain_eval_n} rollouts)."
               + (f" Cells retrain as {retrain.policy or 'the pretrained policy'}"
                  + (f" (preset {retrain.preset})" if retrain.preset else "")
+                 + "".join(f", {k} = {v}" for k, v in retrain.settings.items())
                  + ", on the same pretraining and interactions."
-                 if retrain.policy or retrain.preset else "")
+                 if retrain.policy or retrain.preset or retrain.settings else "")
               + (" Simulated user: " + ", ".join(f"{k} = {v}" for k, v in config.user.items()) + "."
                  if config.user else ""), ""]
     lines += ["| Method | " + " | ".join(t.capitalize() for t in tasks) + " |",

@@ -1,0 +1,66 @@
+"""Is the transformer under-trained at the tasks' schedule? Its training loss at each learning rate.
+
+Retrains one cell's training run (its ``config.json``: data, schedule, recipe, training seed) at
+each ``--lr``, with no evaluation, and prints the training loss every few epochs side by side,
+with each learning rate's final loss minus the first one's. Success is not measured here: this
+only says whether the loss is still falling at the end of the schedule, and how fast each rate
+gets there.
+
+    .venv/bin/python benchmarks/development/transformer_lr_probe.py \\
+        runs/exp/can_transformer_93/can/seed93/bc-self-imitation-transformer-ema-recipe-last-checkpoint \\
+        --lr 1e-4 --lr 3e-4 --lr 1e-3 --out runs/exp/transformer_lr_probe
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from olaf.errors import OlafError
+from olaf.train import TrainConfig, train
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("run", type=Path, help="a training run's folder (its config.json is retrained)")
+    parser.add_argument("--lr", type=float, action="append", required=True, help="a learning rate (repeat)")
+    parser.add_argument("--out", type=Path, required=True, help="where each learning rate's run is written")
+    parser.add_argument("--every", type=int, default=5, help="print the loss every this many epochs")
+    args = parser.parse_args(argv)
+    source = args.run / "config.json"
+    if not source.is_file():
+        raise SystemExit(f"{args.run} has no config.json (a training run's folder is needed)")
+    try:
+        base = TrainConfig.from_dict(json.loads(source.read_text()))
+    except (ValueError, OlafError) as exc:
+        raise SystemExit(f"{source}: {exc}") from None
+    losses: dict[float, list[float]] = {}
+    seconds: dict[float, float] = {}
+    for lr in args.lr:
+        config = replace(base, eval_every=0, policy_overrides={**base.policy_overrides, "lr": lr})
+        start = time.perf_counter()
+        metrics = train(config, args.out / f"lr{lr:g}", resume=True, progress=False)
+        seconds[lr] = time.perf_counter() - start
+        losses[lr] = [e["loss"] for e in metrics["epochs"]]
+    epochs = len(next(iter(losses.values())))
+    shown = sorted({*range(args.every, epochs + 1, args.every), 1, epochs})
+    print(f"{base.policy} ({base.preset}), {base.epochs} epochs x {base.steps_per_epoch} steps, training seed "
+          f"{base.seed}, recipe ema_decay {base.ema_decay} / {base.lr_schedule}; training loss (mean over the epoch)")
+    print("| epoch | " + " | ".join(f"lr {lr:g}" for lr in args.lr) + " |")
+    print("|---|" + "---|" * len(args.lr))
+    for epoch in shown:
+        print(f"| {epoch} | " + " | ".join(f"{losses[lr][epoch - 1]:.2f}" for lr in args.lr) + " |")
+    first = args.lr[0]
+    print(f"| last 5 epochs' fall | " + " | ".join(f"{losses[lr][-6] - losses[lr][-1]:.2f}" for lr in args.lr) + " |")
+    print(f"| final − lr {first:g}'s | " + " | ".join(f"{losses[lr][-1] - losses[first][-1]:+.2f}" for lr in args.lr)
+          + " |")
+    print(f"| training min (this run) | " + " | ".join(f"{seconds[lr] / 60:.1f}" for lr in args.lr) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
