@@ -55,10 +55,10 @@ def main(argv: list[str] | None = None) -> int:
     for epoch in shown:
         print(f"| {epoch} | " + " | ".join(f"{losses[lr][epoch - 1]:.2f}" for lr in args.lr) + " |")
     first = args.lr[0]
-    print(f"| last 5 epochs' fall | " + " | ".join(f"{losses[lr][-6] - losses[lr][-1]:.2f}" for lr in args.lr) + " |")
+    print("| last 5 epochs' fall | " + " | ".join(f"{losses[lr][-6] - losses[lr][-1]:.2f}" for lr in args.lr) + " |")
     print(f"| final − lr {first:g}'s | " + " | ".join(f"{losses[lr][-1] - losses[first][-1]:+.2f}" for lr in args.lr)
           + " |")
-    print(f"| training min (this run) | " + " | ".join(f"{seconds[lr] / 60:.1f}" for lr in args.lr) + " |")
+    print("| training min (this run) | " + " | ".join(f"{seconds[lr] / 60:.1f}" for lr in args.lr) + " |")
     return 0
 
 

@@ -265,7 +265,8 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
 
 
 def _grounded(env: TaskEnv, episode: Episode, steps: list[int], decisions: dict[int, Decision],
-              other: str, gripper: str = "keep", yaw: str = "keep") -> tuple[dict[int, Decision], dict[int, np.ndarray]]:
+              other: str, gripper: str = "keep",
+              yaw: str = "keep") -> tuple[dict[int, Decision], dict[int, np.ndarray]]:
     """The window's decisions (a step the rule cannot ground becomes a failed one) and each grounded
     step's action: the reader's intent grounded in the step's scene rebuilt from its state text alone."""
     from olaf.critic.ground import grounded_action
