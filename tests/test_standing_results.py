@@ -259,3 +259,19 @@ def test_a_changed_setting_or_an_unrenamed_reader_is_caught(tmp_path: Path) -> N
     assert _same_settings(current, dict(current, critic="embedded"), "x", before_rename=True)
     assert not _same_settings(current, dict(current, critic="heads"), "x", before_rename=True)
     assert _same_settings(dict(current, critic="embedded"), dict(current, critic="heads"), "x", before_rename=False)
+
+
+def test_the_learning_rate_probe_pairs_with_its_archive() -> None:
+    """benchmarks/development/transformer_lr_probe.py retrains an archived cell's training run 0 at
+    each learning rate; at the preset's own rate its last loss is the archive's (the same training,
+    deterministic), so the other rates' losses compare with the archived run."""
+    path = RESULTS / "development" / "can_recipe_transformer_93" / "lr_probe.json"
+    probe = json.loads(path.read_text())
+    _, results = _archive("benchmarks/results/development/can_recipe_transformer_93")
+    cell = next(c for c in results["cells"] if c["method"].startswith("BC"))
+    run0 = next(r for r in cell["train_runs"] if r["run"] == 0)
+    assert run0["train_seed"] == probe["train_seed"]
+    own = [r for r in probe["runs"] if r["lr"] == probe["preset_lr"]]
+    assert own, f"{path}: no run at the preset's learning rate {probe['preset_lr']}"
+    assert own[0]["loss"][-1] == pytest.approx(run0["final_loss"], abs=1e-3)
+    assert all(len(r["loss"]) == probe["epochs"] for r in probe["runs"])

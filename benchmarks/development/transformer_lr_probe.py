@@ -8,7 +8,11 @@ gets there.
 
     .venv/bin/python benchmarks/development/transformer_lr_probe.py \\
         runs/exp/can_transformer_93/can/seed93/bc-self-imitation-transformer-ema-recipe-last-checkpoint \\
-        --lr 1e-4 --lr 3e-4 --lr 1e-3 --out runs/exp/transformer_lr_probe
+        --lr 1e-4 --lr 3e-4 --lr 1e-3 --out runs/exp/transformer_lr_probe \\
+        --json benchmarks/results/development/can_recipe_transformer_93/lr_probe.json
+
+With ``--json``, each learning rate's per-epoch losses are written beside the archive of the run
+retrained (its training run 0 at the preset's rate is the same training: the losses pair with it).
 """
 
 from __future__ import annotations
@@ -16,7 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -30,6 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--lr", type=float, action="append", required=True, help="a learning rate (repeat)")
     parser.add_argument("--out", type=Path, required=True, help="where each learning rate's run is written")
     parser.add_argument("--every", type=int, default=5, help="print the loss every this many epochs")
+    parser.add_argument("--json", type=Path, default=None, help="write each learning rate's losses here")
     args = parser.parse_args(argv)
     source = args.run / "config.json"
     if not source.is_file():
@@ -42,10 +46,15 @@ def main(argv: list[str] | None = None) -> int:
     seconds: dict[float, float] = {}
     for lr in args.lr:
         config = replace(base, eval_every=0, policy_overrides={**base.policy_overrides, "lr": lr})
-        start = time.perf_counter()
         metrics = train(config, args.out / f"lr{lr:g}", resume=True, progress=False)
-        seconds[lr] = time.perf_counter() - start
+        seconds[lr] = sum(e["seconds"] for e in metrics["epochs"])  # a resumed run's too
         losses[lr] = [e["loss"] for e in metrics["epochs"]]
+    if args.json is not None:
+        args.json.write_text(json.dumps({
+            "source": str(args.run), "policy": base.policy, "preset": base.preset, "train_seed": base.seed,
+            "epochs": base.epochs, "steps_per_epoch": base.steps_per_epoch, "preset_lr": base.policy_config().lr,
+            "runs": [{"lr": lr, "loss": [round(v, 4) for v in losses[lr]], "minutes": round(seconds[lr] / 60, 1)}
+                     for lr in args.lr]}, indent=1) + "\n")
     epochs = len(next(iter(losses.values())))
     shown = sorted({*range(args.every, epochs + 1, args.every), 1, epochs})
     print(f"{base.policy} ({base.preset}), {base.epochs} epochs x {base.steps_per_epoch} steps, training seed "
@@ -58,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     print("| last 5 epochs' fall | " + " | ".join(f"{losses[lr][-6] - losses[lr][-1]:.2f}" for lr in args.lr) + " |")
     print(f"| final − lr {first:g}'s | " + " | ".join(f"{losses[lr][-1] - losses[first][-1]:+.2f}" for lr in args.lr)
           + " |")
-    print("| training min (this run) | " + " | ".join(f"{seconds[lr] / 60:.1f}" for lr in args.lr) + " |")
+    print("| training min (shared CPU) | " + " | ".join(f"{seconds[lr] / 60:.1f}" for lr in args.lr) + " |")
     return 0
 
 

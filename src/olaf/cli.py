@@ -198,7 +198,7 @@ def _cmd_relabel(args: argparse.Namespace) -> int:
     config = RelabelConfig(critic=args.critic, proposal=args.proposal, scale=args.scale, mode=args.mode,
                            protocol=args.protocol, feedback=not args.no_feedback, k=args.k,
                            temperature=args.temperature, window=args.window, rule=args.rule, other=args.other,
-                           gripper=args.gripper)
+                           gripper=args.gripper, yaw=args.yaw)
     summary = relabel(args.interactions, args.out, config, overwrite=args.overwrite,
                       cache_dir=None if args.no_cache else args.cache, options=_critic_options(args.option))
     print(summary.text())
@@ -555,7 +555,7 @@ def build_parser() -> argparse.ArgumentParser:
     from olaf.critic import CRITICS, DEFAULT_CRITIC
     from olaf.critic.base import PROTOCOLS
     from olaf.critic.cache import DEFAULT_CACHE
-    from olaf.critic.ground import GRIPPER_RULES, OTHER_AXES
+    from olaf.critic.ground import GRIPPER_RULES, OTHER_AXES, YAW_RULES
     from olaf.critic.proposals import PROPOSALS
     from olaf.relabel import MODES, RULES, WINDOWS, RelabelConfig
 
@@ -593,6 +593,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gripper", default=relabel_defaults.gripper, choices=GRIPPER_RULES,
                    help="the grounded rule's gripper where the words name none: keep (the policy's, default) or "
                         "scene (closed where the state text shows the robot holding the object or at it)")
+    p.add_argument("--yaw", default=relabel_defaults.yaw, choices=YAW_RULES,
+                   help="the grounded rule's yaw where the words name no turn: keep (the policy's, default) or "
+                        "object (toward the stage object's angle in the state text, before holding it)")
     p.add_argument("--overwrite", action="store_true")
     critic_args(p)
     p.set_defaults(func=_cmd_relabel)
