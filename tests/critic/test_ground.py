@@ -107,9 +107,9 @@ def test_the_object_yaw_turns_toward_the_stage_objects_angle_in_the_text() -> No
         grounded_action(Intent("keep", "up"), held, held, original, yaw="teacher")
 
 
-@pytest.mark.parametrize("gripper", ["keep", "scene"])
+@pytest.mark.parametrize("gripper,yaw", [("keep", "keep"), ("scene", "keep"), ("scene", "object")])
 def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_path: Path,
-                                                    monkeypatch: pytest.MonkeyPatch, gripper: str) -> None:
+                                                    monkeypatch: pytest.MonkeyPatch, gripper: str, yaw: str) -> None:
     """Relabels from scenes rebuilt from each step's state text alone equal the pipeline's, and the
     pipeline's grounding step never asks the simulator for its stage or a reference expert."""
     import json
@@ -129,9 +129,8 @@ def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_
 
     monkeypatch.setattr(relabel_module, "_grounded", guarded)
     out = tmp_path / "grounded.hdf5"
-    summary = relabel(can_interactions, out, RelabelConfig(critic="oracle", rule="grounded", gripper=gripper),
-                      progress=False,
-                      cache_dir=None)
+    summary = relabel(can_interactions, out, RelabelConfig(critic="oracle", rule="grounded", gripper=gripper,
+                                                           yaw=yaw), progress=False, cache_dir=None)
     monkeypatch.undo()
     assert summary.stops >= 1 and summary.relabeled_steps > 0
     env = make_env("can")
@@ -155,12 +154,27 @@ def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_
                 for i in window:
                     again = grounded_action(Intent(**json.loads(intent)), text_only_scene("can", texts[i]), anchor,
                                             episode.extras["relabel_original_actions"][i], end=end,
-                                            gripper=gripper)
+                                            gripper=gripper, yaw=yaw)
                     assert np.allclose(again, episode.actions[i])
                     checked += 1
     finally:
         env.close()
     assert checked > 0
+
+
+def test_the_object_yaw_leaves_a_task_without_angles_in_its_text_as_it_was(can_interactions: Path,
+                                                                           tmp_path: Path) -> None:
+    """Can's state text gives no object an angle: the yaw setting relabels its windows exactly as
+    before, so Can's grounded results stand for the rule with the object yaw too."""
+    actions = {}
+    for yaw in ("keep", "object"):
+        out = tmp_path / f"{yaw}.hdf5"
+        relabel(can_interactions, out, RelabelConfig(critic="oracle", rule="grounded", other="object",
+                                                     gripper="scene", yaw=yaw), progress=False, cache_dir=None)
+        actions[yaw] = {name: e.actions for name, e in iter_episodes(out)}
+    assert actions["keep"].keys() == actions["object"].keys()
+    for name, kept in actions["keep"].items():
+        assert np.array_equal(kept, actions["object"][name]), name
 
 
 def test_the_grounded_rule_needs_a_reader() -> None:
@@ -175,6 +189,10 @@ def test_the_grounded_rule_needs_a_reader() -> None:
     assert scene.key() == "oracle_onedim_original_basic_s0.2_grounded_otherobject_gripscene"
     with pytest.raises(OlafError, match="unknown setting gripper 'teacher'.*known: keep, scene"):
         RelabelConfig(rule="grounded", gripper="teacher")
+    turned = RelabelConfig(critic="oracle", rule="grounded", other="object", gripper="scene", yaw="object")
+    assert turned.key() == "oracle_onedim_original_basic_s0.2_grounded_otherobject_gripscene_yawobject"
+    with pytest.raises(OlafError, match="unknown setting yaw 'teacher'.*known: keep, object"):
+        RelabelConfig(rule="grounded", yaw="teacher")
 
 
 def test_the_teacher_rule_gives_the_reference_experts_actions_on_the_window(can_interactions: Path,
