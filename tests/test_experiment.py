@@ -255,6 +255,13 @@ def test_cells_retrain_the_experiments_own_pretraining_policy_or_the_one_retrain
         load_config("tiny", {"retrain": {"policy": "transformer-gmm", "settings": {"lrr": 3e-4}}})
     with pytest.raises(OlafError, match="retrain.settings retrain from scratch"):
         load_config("tiny", {"retrain": {"settings": {"lr": 3e-4}, "init": "pretrained"}})
+    with pytest.raises(OlafError, match=r"retrain.settings must map policy settings to values.*'lr=3e-4'"):
+        load_config("tiny", {"retrain": {"settings": "lr=3e-4"}})
+    with pytest.raises(OlafError, match=r"tiny: retrain.settings for the retrained policy: "):
+        load_config("tiny", {"retrain": {"settings": {"lr": "fast"}}})
+    with pytest.raises(OlafError, match=r"tiny: retrain.preset for the retrained transformer-gmm: unknown preset"):
+        load_config("tiny", {"retrain": {"policy": "transformer-gmm", "preset": "big", "settings": {"lr": 3e-4}}})
+
 
 
 def test_the_page_retrains_the_taught_policys_architecture_unless_told_another(can_policy: Path) -> None:

@@ -264,7 +264,7 @@ def test_a_changed_setting_or_an_unrenamed_reader_is_caught(tmp_path: Path) -> N
 
 def test_the_learning_rate_probe_pairs_with_its_archive() -> None:
     """benchmarks/development/transformer_lr_probe.py retrains an archived cell's training run 0 at
-    each learning rate; at the preset's own rate its last loss is the archive's (the same training,
+    each learning rate; at the run's own rate its last loss is the archive's (the same training,
     deterministic), so the other rates' losses compare with the archived run."""
     path = RESULTS / "development" / "can_recipe_transformer_93" / "lr_probe.json"
     probe = json.loads(path.read_text())
@@ -272,7 +272,18 @@ def test_the_learning_rate_probe_pairs_with_its_archive() -> None:
     cell = next(c for c in results["cells"] if c["method"].startswith("BC"))
     run0 = next(r for r in cell["train_runs"] if r["run"] == 0)
     assert run0["train_seed"] == probe["train_seed"]
-    own = [r for r in probe["runs"] if r["lr"] == probe["preset_lr"]]
-    assert own, f"{path}: no run at the preset's learning rate {probe['preset_lr']}"
+    own = [r for r in probe["runs"] if r["lr"] == probe["run_lr"]]
+    assert own, f"{path}: no run at the archived run's learning rate {probe['run_lr']}"
     assert own[0]["loss"][-1] == pytest.approx(run0["final_loss"], abs=1e-3)
     assert all(len(r["loss"]) == probe["epochs"] for r in probe["runs"])
+
+
+def test_the_report_says_which_policy_and_settings_cells_retrain_with() -> None:
+    from dataclasses import replace
+
+    from olaf.experiments.report import markdown
+
+    config, results = _archive("benchmarks/results/development/can_recipe_transformer_93")
+    assert "Cells retrain as transformer-gmm, on the same pretraining" in markdown(config, results)
+    faster = replace(config, retrain=replace(config.retrain, settings={"lr": 0.0003}))
+    assert "Cells retrain as transformer-gmm, lr = 0.0003, on the same pretraining" in markdown(faster, results)

@@ -81,7 +81,7 @@ def yaw_profile(path: str, task: str) -> None:
     """The demos' yaw action against the yaw error the state text shows: the stage object's angle
     minus the gripper's, modulo a half turn (the parallel gripper's symmetry), on the steps whose
     text scene gives the stage object an angle and shows the robot not holding it."""
-    from olaf.critic.intent import wrap_degrees
+    from olaf.critic.intent import yaw_error
     from olaf.critic.scene import text_only_scene
     from olaf.envs import make_env
 
@@ -94,10 +94,10 @@ def yaw_profile(path: str, task: str) -> None:
                 for i in range(len(episode.actions)):
                     env.set_state(episode.states[i])
                     scene = text_only_scene(task, env.state_text())
-                    key = scene.landmark(scene.stage_target)
-                    if scene.holding or key is None or key not in scene.yaws:
+                    error = yaw_error(scene)
+                    if scene.holding or error is None:
                         continue
-                    errors.append(wrap_degrees(scene.yaws[key] - scene.robot_yaw, 180.0))
+                    errors.append(error)
                     yaws.append(float(episode.actions[i, 5]))
     finally:
         env.close()

@@ -42,17 +42,23 @@ def main(argv: list[str] | None = None) -> int:
         base = TrainConfig.from_dict(json.loads(source.read_text()))
     except (ValueError, OlafError) as exc:
         raise SystemExit(f"{source}: {exc}") from None
+    if base.epochs < 6:
+        raise SystemExit(f"{source}: {base.epochs} epochs; the probe compares the last five epochs' fall")
     losses: dict[float, list[float]] = {}
     seconds: dict[float, float] = {}
     for lr in args.lr:
         config = replace(base, eval_every=0, policy_overrides={**base.policy_overrides, "lr": lr})
-        metrics = train(config, args.out / f"lr{lr:g}", resume=True, progress=False)
+        folder = args.out / f"lr{lr:g}"
+        if (folder / "config.json").is_file() and TrainConfig.from_dict(
+                json.loads((folder / "config.json").read_text())) != config:
+            raise SystemExit(f"{folder} holds another run (its config.json differs): a fresh --out is needed")
+        metrics = train(config, folder, resume=True, progress=False)
         seconds[lr] = sum(e["seconds"] for e in metrics["epochs"])  # a resumed run's too
         losses[lr] = [e["loss"] for e in metrics["epochs"]]
     if args.json is not None:
         args.json.write_text(json.dumps({
             "source": str(args.run), "policy": base.policy, "preset": base.preset, "train_seed": base.seed,
-            "epochs": base.epochs, "steps_per_epoch": base.steps_per_epoch, "preset_lr": base.policy_config().lr,
+            "epochs": base.epochs, "steps_per_epoch": base.steps_per_epoch, "run_lr": base.policy_config().lr,
             "runs": [{"lr": lr, "loss": [round(v, 4) for v in losses[lr]], "minutes": round(seconds[lr] / 60, 1)}
                      for lr in args.lr]}, indent=1) + "\n")
     epochs = len(next(iter(losses.values())))

@@ -10,7 +10,7 @@ and of the policy's action, and how often the sign of the teacher's yaw (where i
 than 0.05) matches the turn each text rule proposes:
 
 - ``object angle``: toward the stage object's angle in the text, modulo a half turn (the parallel
-  gripper's symmetry), as :func:`olaf.critic.intent.turn` computes it;
+  gripper's symmetry), as the grounded rule computes it (:func:`olaf.critic.intent.yaw_error`);
 - ``object angle, quarter``: the same modulo a quarter turn (a square nut fits a peg four ways);
 - ``policy``: the sign of the policy's own yaw.
 
@@ -26,19 +26,22 @@ from pathlib import Path
 
 import numpy as np
 
-from olaf.critic.intent import wrap_degrees
+from olaf.critic.intent import wrap_degrees, yaw_error
 from olaf.critic.scene import text_only_scene
 from olaf.data.hdf5 import env_args_of, iter_episodes, open_dataset
+from olaf.data.interactions import STATUS_KEY, RelabelStatus
 from olaf.envs import env_from_args
 
 TURNING = 0.05  # a teacher's |yaw action| above this counts as a turn
 
 
 def object_turn(scene, period: float) -> int | None:
-    key = scene.landmark(scene.stage_target)
-    if key is None or key not in scene.yaws:
+    """The sense of the turn onto the stage object's angle modulo ``period`` degrees (180: the
+    grounded rule's, :func:`olaf.critic.intent.yaw_error`)."""
+    error = yaw_error(scene)
+    if error is None:
         return None
-    return 1 if wrap_degrees(scene.yaws[key] - scene.robot_yaw, period) >= 0 else -1
+    return 1 if wrap_degrees(error, period) >= 0 else -1
 
 
 def main() -> None:
@@ -57,9 +60,9 @@ def main() -> None:
     rows: dict[str, dict[str, list]] = defaultdict(lambda: defaultdict(list))
     try:
         for _, episode in iter_episodes(path):
-            status = episode.extras["relabel_status"]
+            status = episode.extras[STATUS_KEY]
             policy = episode.extras["relabel_original_actions"]
-            for i in np.flatnonzero(status == 1):
+            for i in np.flatnonzero(status == RelabelStatus.RELABELED):
                 env.set_state(episode.states[i])
                 scene = text_only_scene(args.task, env.state_text())
                 group = rows[f"{scene.stage}{' (holding)' if scene.holding else ''}"]

@@ -595,7 +595,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "scene (closed where the state text shows the robot holding the object or at it)")
     p.add_argument("--yaw", default=relabel_defaults.yaw, choices=YAW_RULES,
                    help="the grounded rule's yaw where the words name no turn: keep (the policy's, default) or "
-                        "object (toward the stage object's angle in the state text, before holding it)")
+                        "object (toward the stage object's angle in the state text, before holding it; a turn the "
+                        "words ask toward an object follows the same profile)")
     p.add_argument("--overwrite", action="store_true")
     critic_args(p)
     p.set_defaults(func=_cmd_relabel)

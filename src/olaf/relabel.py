@@ -93,8 +93,8 @@ class RelabelConfig:
     # the text shows the robot holding the object or at it; olaf.critic.ground.GRIPPER_RULES)
     gripper: str = "keep"
     # the grounded rule's yaw where the words name no turn: "keep" (the policy's) or "object" (toward the
-    # stage object's angle in the text before the robot holds it, at the demos' yaw profile;
-    # olaf.critic.ground.YAW_RULES)
+    # stage object's angle in the text before the robot holds it, at the demos' yaw profile, which a turn
+    # the words ask toward an object then follows too; olaf.critic.ground.YAW_RULES)
     yaw: str = "keep"
 
     def __post_init__(self) -> None:
@@ -122,6 +122,9 @@ class RelabelConfig:
                             f"known: {', '.join(GRIPPER_RULES)}")
         if self.yaw not in YAW_RULES:
             raise OlafError(f"unknown setting yaw {self.yaw!r} for the grounded rule; known: {', '.join(YAW_RULES)}")
+        if self.yaw != "keep" and self.rule != "grounded":
+            raise OlafError(f"yaw {self.yaw!r} is a setting of the grounded rule; rule {self.rule!r} keeps the "
+                            "policy's yaw or writes its own")
         if self.rule == "grounded" and self.critic is not None and critic_traits(self.critic).writes_actions:
             raise OlafError(f"the grounded rule grounds a reader's intent; the {self.critic} critic writes actions "
                             "(use embedded, keyword or oracle)")

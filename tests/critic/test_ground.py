@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from olaf.critic.ground import SPEED, grounded_action
+from olaf.critic.ground import SPEED, YAW_SPEED, grounded_action
 from olaf.critic.intent import Intent
 from olaf.critic.scene import parse_state_text, scene_from_state, text_only_scene
 from olaf.data.hdf5 import iter_episodes
@@ -103,10 +103,17 @@ def test_the_object_yaw_turns_toward_the_stage_objects_angle_in_the_text() -> No
     assert grounded_action(Intent("keep", "left"), can, can, original, yaw="object")[5] == original[5]
     cw = grounded_action(Intent("keep", "rotate_cw"), _square(10, 60), _square(10, 60), original, yaw="object")
     assert cw[5] < 0  # words that name the turn win
+    far = _square(10, 50)  # 40 degrees from the handle: the words ask to turn toward it
+    assert grounded_action(Intent("keep", "rotate", "handle"), far, far, original, yaw="keep")[5] == YAW_SPEED
+    assert grounded_action(Intent("keep", "rotate", "handle"), far, far, original, yaw="object")[5] == 1.0
+    aligned = _square(10, 10)
+    assert grounded_action(Intent("keep", "rotate", "handle"), aligned, aligned, original, yaw="object")[5] == 0.0
     with pytest.raises(ValueError, match="yaw must be one of"):
         grounded_action(Intent("keep", "up"), held, held, original, yaw="teacher")
 
 
+# ("scene", "object") on Can runs the yaw setting's code path but never turns (Can's text gives no
+# angle); that the yaw reads only the scene is by construction (olaf.critic.ground.yaw_toward's only input)
 @pytest.mark.parametrize("gripper,yaw", [("keep", "keep"), ("scene", "keep"), ("scene", "object")])
 def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_path: Path,
                                                     monkeypatch: pytest.MonkeyPatch, gripper: str, yaw: str) -> None:
@@ -193,6 +200,8 @@ def test_the_grounded_rule_needs_a_reader() -> None:
     assert turned.key() == "oracle_onedim_original_basic_s0.2_grounded_otherobject_gripscene_yawobject"
     with pytest.raises(OlafError, match="unknown setting yaw 'teacher'.*known: keep, object"):
         RelabelConfig(rule="grounded", yaw="teacher")
+    with pytest.raises(OlafError, match="yaw 'object' is a setting of the grounded rule; rule 'paper'"):
+        RelabelConfig(yaw="object")
 
 
 def test_the_teacher_rule_gives_the_reference_experts_actions_on_the_window(can_interactions: Path,

@@ -23,9 +23,11 @@ machine or any simulator state the text does not carry.
   clockwise / counterclockwise at that speed.
 - The yaw where the words name no turn: ``yaw`` decides: ``keep`` the policy's own, or ``object``:
   toward the stage object's angle in the text (modulo a half turn, the parallel gripper's symmetry)
-  while the text shows the robot not holding it, at the demos' yaw profile (``YAW_FULL_DEG``); with
-  ``object``, a turn toward an object follows the same profile. Where the text gives the object no
-  angle (Can), the policy's yaw stays.
+  while the text shows the robot not holding it, at the demos' yaw profile (``YAW_FULL_DEG``). With
+  ``object``, words that ask for a turn toward an object ("rotate to match the handle") also get
+  that profile in place of ``YAW_SPEED``, holding or not (the words name the turn);
+  clockwise / counterclockwise keep ``YAW_SPEED``. Where the text gives the object no angle (Can),
+  the policy's yaw stays.
 - The gripper: the intent's command. Where the words name none ("keep"), ``gripper`` decides:
   ``keep`` the policy's own command, or ``scene``: closed where the text shows the robot holding
   the object or at it (within ``GRASP_XY_CM`` sideways and ``GRASP_ABOVE_CM`` above its position,
@@ -40,7 +42,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from olaf.critic.intent import DIRECTIONS, SIDEWAYS_CM, Intent, turn, wrap_degrees
+from olaf.critic.intent import DIRECTIONS, SIDEWAYS_CM, Intent, turn, yaw_error
 from olaf.critic.proposals import gripper_value
 from olaf.critic.scene import HOVER_CM, Scene
 
@@ -117,11 +119,8 @@ def scene_gripper(scene: Scene) -> float:
 def yaw_toward(scene: Scene, name: str | None = None) -> float | None:
     """The yaw command toward the named (or the stage's) object's angle in the text, modulo a half
     turn, at the demos' profile; None where the text gives that object no angle."""
-    key = scene.landmark(name) or scene.landmark(scene.stage_target)
-    if key is None or key not in scene.yaws:
-        return None
-    error = wrap_degrees(scene.yaws[key] - scene.robot_yaw, 180.0)
-    return float(np.clip(error / YAW_FULL_DEG, -1.0, 1.0))
+    error = yaw_error(scene, name)
+    return None if error is None else float(np.clip(error / YAW_FULL_DEG, -1.0, 1.0))
 
 
 def grounded_action(intent: Intent, scene: Scene, anchor: Scene, original: np.ndarray,

@@ -96,14 +96,20 @@ def toward(scene: Scene, name: str | None) -> tuple[str, int] | None:
     return ("z", 1 if delta[2] >= 0 else -1)
 
 
-def turn(scene: Scene, name: str | None) -> tuple[str, int] | None:
-    """The sense of yaw that aligns the gripper with the object (a parallel gripper is symmetric
-    under half a turn); None when the scene gives no angle for it (no guessed default)."""
+def yaw_error(scene: Scene, name: str | None = None) -> float | None:
+    """The turn (degrees, in [-90, 90)) that aligns the gripper with the named object (the stage's
+    where none is named) in the scene: a parallel gripper is symmetric under half a turn; None
+    when the scene gives no angle for it (no guessed default)."""
     key = scene.landmark(name) or scene.landmark(scene.stage_target)
     if key is None or key not in scene.yaws:
         return None
-    diff = wrap_degrees(scene.yaws[key] - scene.robot_yaw, 180.0)
-    return ("yaw", 1 if diff >= 0 else -1)
+    return wrap_degrees(scene.yaws[key] - scene.robot_yaw, 180.0)
+
+
+def turn(scene: Scene, name: str | None) -> tuple[str, int] | None:
+    """The sense of yaw that aligns the gripper with the object (:func:`yaw_error`)."""
+    diff = yaw_error(scene, name)
+    return None if diff is None else ("yaw", 1 if diff >= 0 else -1)
 
 
 def resolve_motion(intent: Intent, scene: Scene) -> tuple[str, int] | None:

@@ -136,6 +136,9 @@ class RetrainSpec:
         for name in ("eval_every", "eval_n", "train_runs"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"retrain.{name} must be >= 1, got {getattr(self, name)}")
+        if not isinstance(self.settings, dict) or not all(isinstance(k, str) for k in self.settings):
+            raise ConfigError(f"retrain.settings must map policy settings to values, e.g. {{\"lr\": 0.0003}}, "
+                              f"got {self.settings!r}")
         if self.policy is not None:
             try:
                 POLICY_CONFIGS.check(self.policy)
@@ -232,14 +235,14 @@ class ExperimentConfig:
             raise ConfigError("retrain.policy, retrain.preset and retrain.settings retrain from scratch: with "
                               "retrain.init 'pretrained' a cell fine-tunes the pretrained policy, its architecture "
                               "and settings")
-        where = ("retrain.settings" if self.retrain.settings else "retrain.preset" if self.retrain.preset is not None
-                 else "pretrain.preset (or the task's)")
-        for task in self.tasks:
-            try:
-                retrain_config(task, ["demos"], pretrain=self.pretrain, policy=self.retrain.policy,
-                               preset=self.retrain.preset, policy_settings=self.retrain.settings).policy_config()
-            except OlafError as exc:
-                raise ConfigError(f"{where} for the retrained {self.retrain.policy or 'policy'}: {exc}") from None
+        preset = "retrain.preset" if self.retrain.preset is not None else "pretrain.preset (or the task's)"
+        for task in self.tasks:  # the architecture at its preset first, then with the settings replaced
+            for where, settings in ((preset, None), ("retrain.settings", self.retrain.settings)):
+                try:
+                    retrain_config(task, ["demos"], pretrain=self.pretrain, policy=self.retrain.policy,
+                                   preset=self.retrain.preset, policy_settings=settings).policy_config()
+                except (OlafError, TypeError, ValueError) as exc:
+                    raise ConfigError(f"{where} for the retrained {self.retrain.policy or 'policy'}: {exc}") from None
 
     def selection(self, method: MethodSpec) -> str:
         """How ``method``'s checkpoint is chosen: its own ``select``, else ``retrain.select``."""
