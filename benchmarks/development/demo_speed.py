@@ -41,33 +41,42 @@ def main() -> None:
         turning = np.abs(actions[:, 5]) > 0.05
         print(f"  yaw: {turning.mean():.0%} of steps turn, median |a| {np.median(np.abs(actions[turning, 5])):.2f}")
         if args.task:
-            first_close(path, args.task)
-            yaw_profile(path, args.task)
+            from olaf.envs import make_env
+
+            env = make_env(args.task)  # one simulator for both passes over the demos' text scenes
+            try:
+                first_close(env, path, args.task)
+                yaw_profile(env, path, args.task)
+            finally:
+                env.close()
 
 
-def first_close(path: str, task: str) -> None:
+def text_scenes(env, path: str, task: str, steps_of):
+    """(episode, step, scene) for each demo step ``steps_of(episode)`` picks, its scene rebuilt
+    from the state text alone, as the grounded rule sees it."""
     from olaf.critic.scene import text_only_scene
-    from olaf.envs import make_env
 
-    env = make_env(task)
+    with open_dataset(path) as f:
+        for name in episode_names(f):
+            episode = read_episode(f["data"][name])
+            for i in steps_of(episode):
+                env.set_state(episode.states[i])
+                yield episode, int(i), text_only_scene(task, env.state_text())
+
+
+def _first_close(episode) -> np.ndarray:
+    return np.flatnonzero(episode.actions[:, 6] > 0)[:1]
+
+
+def first_close(env, path: str, task: str) -> None:
     sideways, above = [], []
-    try:
-        with open_dataset(path) as f:
-            for name in episode_names(f):
-                episode = read_episode(f["data"][name])
-                closing = np.flatnonzero(episode.actions[:, 6] > 0)
-                if not len(closing):
-                    continue
-                env.set_state(episode.states[closing[0]])
-                scene = text_only_scene(task, env.state_text())
-                key = scene.landmark(scene.stage_target)
-                if key is None:
-                    continue
-                offset = scene.landmarks[key] - scene.robot_pos
-                sideways.append(float(np.linalg.norm(offset[:2])))
-                above.append(float(-offset[2]))
-    finally:
-        env.close()
+    for _, _, scene in text_scenes(env, path, task, _first_close):
+        key = scene.landmark(scene.stage_target)
+        if key is None:
+            continue
+        offset = scene.landmarks[key] - scene.robot_pos
+        sideways.append(float(np.linalg.norm(offset[:2])))
+        above.append(float(-offset[2]))
     print(f"  first close ({len(sideways)} demos), over the stage's object in the state text, cm, "
           "percentiles 10/50/90:")
     print("    sideways", np.percentile(sideways, [10, 50, 90]).round(1),
@@ -77,30 +86,19 @@ def first_close(path: str, task: str) -> None:
 YAW_BINS = (0, 2, 5, 10, 20, 40, 90)  # |yaw error| bins, degrees
 
 
-def yaw_profile(path: str, task: str) -> None:
+def yaw_profile(env, path: str, task: str) -> None:
     """The demos' yaw action against the yaw error the state text shows: the stage object's angle
     minus the gripper's, modulo a half turn (the parallel gripper's symmetry), on the steps whose
     text scene gives the stage object an angle and shows the robot not holding it."""
     from olaf.critic.intent import yaw_error
-    from olaf.critic.scene import text_only_scene
-    from olaf.envs import make_env
 
-    env = make_env(task)
     errors, yaws = [], []
-    try:
-        with open_dataset(path) as f:
-            for name in episode_names(f):
-                episode = read_episode(f["data"][name])
-                for i in range(len(episode.actions)):
-                    env.set_state(episode.states[i])
-                    scene = text_only_scene(task, env.state_text())
-                    error = yaw_error(scene)
-                    if scene.holding or error is None:
-                        continue
-                    errors.append(error)
-                    yaws.append(float(episode.actions[i, 5]))
-    finally:
-        env.close()
+    for episode, i, scene in text_scenes(env, path, task, lambda episode: range(len(episode.actions))):
+        error = yaw_error(scene)
+        if scene.holding or error is None:
+            continue
+        errors.append(error)
+        yaws.append(float(episode.actions[i, 5]))
     if not errors:
         print("  yaw profile: no demo step's text gives the stage object an angle")
         return

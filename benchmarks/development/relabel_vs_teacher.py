@@ -11,20 +11,38 @@ rotation (axes 3-5: the teacher's mean |rotation| beside it, before and after) a
 (axis 5) of the teacher's and of the policy's action; and the share of
 those steps whose gripper command (open or closed) is the teacher's, before and after, and the
 share where the teacher closes and the relabel leaves the gripper open. Reads the folder only.
+
+With ``--yaw-by-stage``, instead: where the teacher turns in the windows, and whether the state
+text says which way. For the window steps the teacher relabeled, each step's scene is rebuilt from
+its state text alone (:func:`olaf.critic.scene.text_only_scene`, as the grounded rule sees it; the
+states are replayed in the simulator) and grouped by the stage guessed from the text. Per group:
+the steps, the mean |yaw| of the teacher's and of the policy's action, and how often the sign of
+the teacher's yaw (where it turns by more than 0.05) matches the turn each text rule proposes:
+``object angle`` (toward the stage object's angle in the text modulo a half turn, the grounded
+rule's :func:`olaf.critic.intent.yaw_error`), ``object angle, quarter`` (modulo a quarter turn: a
+square nut fits a peg four ways) and ``policy`` (the policy's own sign). A rule the text supports
+agrees near 100%, an unrelated one near 50%.
+
+    .venv/bin/python benchmarks/development/relabel_vs_teacher.py RUN_FOLDER --task square --seed 94 --yaw-by-stage
 """
 
 from __future__ import annotations
 
 import argparse
+from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
-from olaf.data.hdf5 import iter_episodes
+from olaf.critic.intent import wrap_degrees, yaw_error
+from olaf.data.hdf5 import iter_episodes, open_dataset
+from olaf.data.interactions import STATUS_KEY, RelabelStatus
+
+TURNING = 0.05  # a teacher's |yaw action| above this counts as a turn
 
 
 def load(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    return {name: (e.actions, e.extras["relabel_original_actions"], e.extras["relabel_status"])
+    return {name: (e.actions, e.extras["relabel_original_actions"], e.extras[STATUS_KEY])
             for name, e in iter_episodes(path)}
 
 
@@ -33,11 +51,16 @@ def main() -> None:
     parser.add_argument("folder", type=Path)
     parser.add_argument("--task", default="can")
     parser.add_argument("--seed", type=int, default=93)
+    parser.add_argument("--yaw-by-stage", action="store_true",
+                        help="where the teacher turns, by the stage the state text gives, and what predicts it")
     args = parser.parse_args()
     here = args.folder / args.task / f"seed{args.seed}"
     teachers = sorted(here.glob("*__relabel_*_teacher*.hdf5"))
     if not teachers:
         raise SystemExit(f"{here}: no teacher relabeling")
+    if args.yaw_by_stage:
+        yaw_by_stage(teachers[0], args.task)
+        return
     teacher = load(teachers[0])
     print("| relabeling | steps | distance before | after | removed | cosine with the teacher's change "
           "| teacher's rotation | rotation distance before | after | teacher's yaw | policy's yaw "
@@ -51,7 +74,7 @@ def main() -> None:
         turn, turn_before, turn_after, yaw, own_yaw = [], [], [], [], []
         for name, (actions, original, status) in mine.items():
             wanted, _, t_status = teacher[name]
-            both = (status == 1) & (t_status == 1)
+            both = (status == RelabelStatus.RELABELED) & (t_status == RelabelStatus.RELABELED)
             a, o, w = actions[both, :3], original[both, :3], wanted[both, :3]
             grip_before += list((original[both, 6] > 0) == (wanted[both, 6] > 0))
             grip_after += list((actions[both, 6] > 0) == (wanted[both, 6] > 0))
@@ -73,6 +96,57 @@ def main() -> None:
               f"| {np.mean(turn):.2f} | {np.mean(turn_before):.2f} | {np.mean(turn_after):.2f} "
               f"| {np.mean(yaw):.2f} | {np.mean(own_yaw):.2f} "
               f"| {np.mean(grip_before):.0%} | {np.mean(grip_after):.0%} | {np.mean(missed):.0%} |")
+
+
+def object_turn(scene, period: float) -> int | None:
+    """The sense of the turn onto the stage object's angle modulo ``period`` degrees (180: the
+    grounded rule's, :func:`olaf.critic.intent.yaw_error`)."""
+    error = yaw_error(scene)
+    if error is None:
+        return None
+    return 1 if wrap_degrees(error, period) >= 0 else -1
+
+
+def yaw_by_stage(path: Path, task: str) -> None:
+    """The ``--yaw-by-stage`` table of the teacher relabeling at ``path`` (the module's docstring)."""
+    from olaf.critic.scene import text_only_scene
+    from olaf.data.hdf5 import env_args_of
+    from olaf.envs import env_from_args
+
+    with open_dataset(path) as f:
+        env = env_from_args(env_args_of(f), str(path))
+    rows: dict[str, dict[str, list]] = defaultdict(lambda: defaultdict(list))
+    try:
+        for _, episode in iter_episodes(path):
+            status = episode.extras[STATUS_KEY]
+            policy = episode.extras["relabel_original_actions"]
+            for i in np.flatnonzero(status == RelabelStatus.RELABELED):
+                env.set_state(episode.states[i])
+                scene = text_only_scene(task, env.state_text())
+                group = rows[f"{scene.stage}{' (holding)' if scene.holding else ''}"]
+                teacher, own = float(episode.actions[i, 5]), float(policy[i, 5])
+                group["teacher"].append(abs(teacher))
+                group["policy"].append(abs(own))
+                if abs(teacher) > TURNING:
+                    sense = 1 if teacher > 0 else -1
+                    for name, proposed in (("object angle", object_turn(scene, 180.0)),
+                                           ("object angle, quarter", object_turn(scene, 90.0)),
+                                           ("policy", (1 if own > 0 else -1) if abs(own) > 1e-6 else None)):
+                        if proposed is not None:
+                            group["agrees: " + name].append(proposed == sense)
+    finally:
+        env.close()
+    rules = ("object angle", "object angle, quarter", "policy")
+    print(f"{path.name}: window steps the teacher relabeled, by the stage guessed from the state text")
+    print("| guessed stage | steps | teacher's mean abs yaw | policy's | turning steps | "
+          + " | ".join(f"sign agrees: {r}" for r in rules) + " |")
+    print("|---|---|---|---|---|" + "---|" * len(rules))
+    for stage, group in sorted(rows.items(), key=lambda kv: -len(kv[1]["teacher"])):
+        turning = sum(1 for v in group["teacher"] if v > TURNING)
+        cells = [f"{100 * np.mean(group[k]):.0f}% of {len(group[k])}" if group[k] else "-"
+                 for k in (f"agrees: {r}" for r in rules)]
+        print(f"| {stage} | {len(group['teacher'])} | {np.mean(group['teacher']):.2f} | {np.mean(group['policy']):.2f}"
+              f" | {turning} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

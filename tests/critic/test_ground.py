@@ -113,7 +113,7 @@ def test_the_object_yaw_turns_toward_the_stage_objects_angle_in_the_text() -> No
 
 
 # ("scene", "object") on Can runs the yaw setting's code path but never turns (Can's text gives no
-# angle); that the yaw reads only the scene is by construction (olaf.critic.ground.yaw_toward's only input)
+# angle); that the yaw reads only the scene is by construction (olaf.critic.intent.yaw_error reads only the Scene)
 @pytest.mark.parametrize("gripper,yaw", [("keep", "keep"), ("scene", "keep"), ("scene", "object")])
 def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_path: Path,
                                                     monkeypatch: pytest.MonkeyPatch, gripper: str, yaw: str) -> None:

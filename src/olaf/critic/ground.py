@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from olaf.critic.intent import DIRECTIONS, SIDEWAYS_CM, Intent, turn, yaw_error
+from olaf.critic.intent import DIRECTIONS, SIDEWAYS_CM, Intent, yaw_error
 from olaf.critic.proposals import gripper_value
 from olaf.critic.scene import HOVER_CM, Scene
 
@@ -116,11 +116,9 @@ def scene_gripper(scene: Scene) -> float:
     return 1.0 if scene.holding or at_object(scene) else -1.0
 
 
-def yaw_toward(scene: Scene, name: str | None = None) -> float | None:
-    """The yaw command toward the named (or the stage's) object's angle in the text, modulo a half
-    turn, at the demos' profile; None where the text gives that object no angle."""
-    error = yaw_error(scene, name)
-    return None if error is None else float(np.clip(error / YAW_FULL_DEG, -1.0, 1.0))
+def _yaw_profile(error_deg: float) -> float:
+    """The demos' yaw command for a yaw error (degrees, :func:`~olaf.critic.intent.yaw_error`)."""
+    return float(np.clip(error_deg / YAW_FULL_DEG, -1.0, 1.0))
 
 
 def grounded_action(intent: Intent, scene: Scene, anchor: Scene, original: np.ndarray,
@@ -153,11 +151,13 @@ def grounded_action(intent: Intent, scene: Scene, anchor: Scene, original: np.nd
             elif other == "object":
                 action[k] = 0.0 if toward is None else toward[k]
 
+    turned = False  # whether the words name the turn (then the object yaw does not replace it)
     if intent.motion in DIRECTIONS:
         axis, sign = DIRECTIONS[intent.motion]
         if axis == "yaw":
             action[5] = sign * YAW_SPEED
             others(set())
+            turned = True
         else:
             i = AXES[axis]
             stop = end or scene
@@ -172,21 +172,19 @@ def grounded_action(intent: Intent, scene: Scene, anchor: Scene, original: np.nd
             action[i] = sign * max(0.0, sign * _servo(np.array([target - here[i]]))[0])
             others({i})
     elif intent.motion == "rotate":
-        move = turn(scene, intent.target)
-        if move is None:
+        error = yaw_error(scene, intent.target)
+        if error is None:
             return None
-        profiled = yaw_toward(scene, intent.target) if yaw == "object" else None
-        action[5] = move[1] * YAW_SPEED if profiled is None else profiled
+        action[5] = _yaw_profile(error) if yaw == "object" else (1 if error >= 0 else -1) * YAW_SPEED
         others(set())
-        return np.clip(action, -1.0, 1.0)
+        turned = True
     else:  # toward an object, or no motion named: on with the stage
         move = _toward(scene, intent.target)
         if move is None:
             return None
         action[:3] = move
-    if yaw == "object" and not scene.holding and (intent.motion not in DIRECTIONS
-                                                  or DIRECTIONS[intent.motion][0] != "yaw"):
-        toward = yaw_toward(scene)
-        if toward is not None:
-            action[5] = toward
+    if yaw == "object" and not turned and not scene.holding:
+        error = yaw_error(scene)
+        if error is not None:
+            action[5] = _yaw_profile(error)
     return np.clip(action, -1.0, 1.0)
