@@ -301,3 +301,41 @@ def test_a_correction_giving_the_model_orders_is_flagged_in_the_output(can_inter
     assert all(not f for n, rows in flags.items() for f in (rows if n != name else rows[1:]))
     records = [json.loads(line) for line in audit_path(out).read_text().splitlines()]
     assert [r["flags"] for r in records if r["correction"] == injected] == [flags[name][0]]
+
+
+def test_the_cli_grounded_rule_takes_the_chosen_settings_unless_told(can_interactions: Path, tmp_path: Path) -> None:
+    import h5py
+
+    from olaf.data.hdf5 import decode_attr
+    from olaf.relabel import CHOSEN_GROUNDED
+
+    def olaf(out: str, *args: str) -> dict:
+        done = subprocess.run([sys.executable, "-m", "olaf.cli", "relabel", str(can_interactions), "--out",
+                               str(tmp_path / out), "--critic", "oracle", "--no-cache", *args],
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
+        with h5py.File(tmp_path / out, "r") as f:
+            return decode_attr(f["data"].attrs["olaf_relabel"])
+
+    chosen = olaf("g.hdf5", "--rule", "grounded")
+    assert {name: chosen[name] for name in CHOSEN_GROUNDED} == CHOSEN_GROUNDED
+    told = olaf("k.hdf5", "--rule", "grounded", "--yaw", "keep", "--other", "hold")
+    assert (told["yaw"], told["other"], told["gripper"]) == ("keep", "hold", CHOSEN_GROUNDED["gripper"])
+    paper = olaf("p.hdf5")
+    defaults = RelabelConfig()
+    assert (paper["rule"], paper["other"], paper["gripper"], paper["yaw"]) == (
+        "paper", defaults.other, defaults.gripper, defaults.yaw)
+    refused = subprocess.run([sys.executable, "-m", "olaf.cli", "relabel", str(can_interactions), "--out",
+                              str(tmp_path / "x.hdf5"), "--critic", "oracle", "--yaw", "object"],
+                             capture_output=True, text=True, timeout=120)
+    assert refused.returncode == 2 and "setting of the grounded rule" in refused.stderr
+    assert "Traceback" not in refused.stderr
+
+
+def test_make_demo_retrains_with_the_chosen_grounded_rule() -> None:
+    from olaf.experiments.config import load_config
+    from olaf.relabel import CHOSEN_GROUNDED
+
+    demo = load_config("demo")
+    grounded = [m.relabel for m in demo.methods if m.relabel is not None and m.relabel.rule == "grounded"]
+    assert len(grounded) == 1 and {name: getattr(grounded[0], name) for name in CHOSEN_GROUNDED} == CHOSEN_GROUNDED

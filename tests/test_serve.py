@@ -10,11 +10,13 @@ import urllib.error
 import urllib.request
 from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 
-from olaf.data.hdf5 import iter_episodes
+from olaf.data.hdf5 import decode_attr, iter_episodes
 from olaf.errors import OlafError
+from olaf.relabel import CHOSEN_GROUNDED
 from olaf.serve import ServeConfig, serve
 
 CHROMIUM, CHROMEDRIVER = shutil.which("chromium"), shutil.which("chromedriver")
@@ -211,6 +213,9 @@ def test_page_pipeline_relabels_retrains_and_evaluates(can_policy: Path, can_dem
         final = until(lambda s: s["pipeline"].startswith(("done", "failed")), 300)
         assert final["pipeline"].startswith("done: 15 steps relabeled"), final["pipeline"]
         assert (tmp_path / "c_learned" / "policy" / "last.pt").exists()
+        with h5py.File(tmp_path / "c_learned" / "relabeled.hdf5", "r") as f:  # the rule chosen on development seeds
+            settings = decode_attr(f["data"].attrs["olaf_relabel"])
+        assert {name: settings[name] for name in CHOSEN_GROUNDED} == CHOSEN_GROUNDED
         assert final["videos"], "the retrained policy's rollouts are offered to the page"
         with urllib.request.urlopen(base + "/api/video?name=" + final["videos"][0], timeout=10) as video:
             assert video.headers["Content-Type"] == "video/mp4" and len(video.read()) > 1000

@@ -191,14 +191,18 @@ def _critic_options(pairs: list[str]) -> dict:
 
 
 def _cmd_relabel(args: argparse.Namespace) -> int:
+    from dataclasses import asdict
     from pathlib import Path
 
-    from olaf.relabel import RelabelConfig, audit_path, relabel
+    from olaf.relabel import CHOSEN_GROUNDED, RelabelConfig, audit_path, relabel
 
+    # a grounded setting left out takes the chosen rule's (CHOSEN_GROUNDED); any other rule, the default's
+    defaults = CHOSEN_GROUNDED if args.rule == "grounded" else asdict(RelabelConfig())
+    grounded = {name: defaults[name] if getattr(args, name) is None else getattr(args, name)
+                for name in ("other", "gripper", "yaw")}
     config = RelabelConfig(critic=args.critic, proposal=args.proposal, scale=args.scale, mode=args.mode,
                            protocol=args.protocol, feedback=not args.no_feedback, k=args.k,
-                           temperature=args.temperature, window=args.window, rule=args.rule, other=args.other,
-                           gripper=args.gripper, yaw=args.yaw)
+                           temperature=args.temperature, window=args.window, rule=args.rule, **grounded)
     summary = relabel(args.interactions, args.out, config, overwrite=args.overwrite,
                       cache_dir=None if args.no_cache else args.cache, options=_critic_options(args.option))
     print(summary.text())
@@ -557,7 +561,7 @@ def build_parser() -> argparse.ArgumentParser:
     from olaf.critic.cache import DEFAULT_CACHE
     from olaf.critic.ground import GRIPPER_RULES, OTHER_AXES, YAW_RULES
     from olaf.critic.proposals import PROPOSALS
-    from olaf.relabel import MODES, RULES, WINDOWS, RelabelConfig
+    from olaf.relabel import CHOSEN_GROUNDED, MODES, RULES, WINDOWS, RelabelConfig
 
     relabel_defaults = RelabelConfig()
 
@@ -588,15 +592,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="paper: the chosen candidate (default); grounded: the reader's intent grounded in each "
                         "window step's state text, a full action per step (embedded, keyword or oracle critic); "
                         "teacher: the reference expert's action (a ceiling, simulated-user data)")
-    p.add_argument("--other", default=relabel_defaults.other, choices=OTHER_AXES,
-                   help="the grounded rule's axes the correction does not name (default %(default)s)")
-    p.add_argument("--gripper", default=relabel_defaults.gripper, choices=GRIPPER_RULES,
-                   help="the grounded rule's gripper where the words name none: keep (the policy's, default) or "
-                        "scene (closed where the state text shows the robot holding the object or at it)")
-    p.add_argument("--yaw", default=relabel_defaults.yaw, choices=YAW_RULES,
-                   help="the grounded rule's yaw where the words name no turn: keep (the policy's, default) or "
-                        "object (toward the stage object's angle in the state text, before holding it; a turn the "
-                        "words ask toward an object follows the same profile)")
+    p.add_argument("--other", choices=OTHER_AXES,
+                   help="the grounded rule's axes the correction does not name (default: the chosen rule's "
+                        f"{CHOSEN_GROUNDED['other']})")
+    p.add_argument("--gripper", choices=GRIPPER_RULES,
+                   help="the grounded rule's gripper where the words name none: keep (the policy's) or scene "
+                        "(closed where the state text shows the robot holding the object or at it; the chosen "
+                        "rule's, default)")
+    p.add_argument("--yaw", choices=YAW_RULES,
+                   help="the grounded rule's yaw where the words name no turn: keep (the policy's) or object "
+                        "(toward the stage object's angle in the state text, before holding it; a turn the words "
+                        "ask toward an object follows the same profile; the chosen rule's, default)")
     p.add_argument("--overwrite", action="store_true")
     critic_args(p)
     p.set_defaults(func=_cmd_relabel)

@@ -53,6 +53,12 @@ from olaf.files import exclusive_temp
 MODES = ("basic", "full")
 WINDOWS = ("each", "stop")
 RULES = ("paper", "grounded", "teacher")
+# The grounded rule's settings chosen on development seeds (benchmarks/RESULTS.md, "Grounded
+# relabeling"): other "object" and gripper "scene" on Can seed 93 (0.62 of the teacher-window ceiling
+# with the embedded reader, 0.68 with the oracle), yaw "object" on Square seed 94 (0.68 against 0.22
+# without; on Can it changes nothing). RelabelConfig's own defaults stay as they were, so frozen
+# configs keep their meaning; `olaf relabel --rule grounded`, the page's pipeline and `make demo` take these.
+CHOSEN_GROUNDED = {"rule": "grounded", "other": "object", "gripper": "scene", "yaw": "object"}
 # The order a results key names the settings in (olaf.experiments); every field is listed.
 _KEY_ORDER = ("critic", "proposal", "mode", "scale", "feedback", "k", "window", "protocol", "temperature", "rule",
               "other", "gripper", "yaw", "reference")

@@ -4,7 +4,8 @@ The page shows the live camera view of the rollout and has Start / Stop (button 
 a box for the correction, keyboard teleoperation to intervene (WASD / arrows, R/F, Q/E, G) and
 Release. Every episode goes into the interaction dataset exactly as the simulated user's do
 (same labels, same K, written episode by episode). From the page the person can then relabel
-(embedded critic), retrain on demos + relabeled data, and evaluate: success before and after.
+(the grounded rule chosen on development seeds, embedded critic), retrain on demos + relabeled data,
+and evaluate: success before and after.
 
 Safety: binds 127.0.0.1 by default; on any other address a token is required (``--token`` or
 ``OLAF_SERVE_TOKEN``) on every request. One connection drives the robot at a time: the first to
@@ -238,9 +239,10 @@ class Session:
         return state
 
     def run_pipeline(self) -> None:
-        """Relabel (embedded critic), retrain on demos + relabeled data, evaluate before and after."""
+        """Relabel (the chosen grounded rule, embedded critic), retrain on demos + relabeled data, evaluate
+        before and after."""
         from olaf.evaluate import evaluate
-        from olaf.relabel import RelabelConfig, relabel
+        from olaf.relabel import CHOSEN_GROUNDED, RelabelConfig, relabel
         from olaf.retrain import retrain_config
         from olaf.train import train
 
@@ -258,8 +260,9 @@ class Session:
             try:
                 folder = self.out.with_name(self.out.stem + "_learned")
                 folder.mkdir(exist_ok=True)
-                settings = RelabelConfig().resolved()  # the paper's settings, the offline critic
-                self.pipeline = f"running: relabeling with the {settings.critic} critic"
+                # the grounded rule chosen on development seeds, read by the offline critic
+                settings = RelabelConfig(**CHOSEN_GROUNDED).resolved()
+                self.pipeline = f"running: relabeling with the grounded rule, read by the {settings.critic} critic"
                 relabeled = relabel(self.out, folder / "relabeled.hdf5", settings, overwrite=True, progress=False)
                 self.pipeline = "running: retraining on demos + relabeled data"
                 # the same architecture as the taught policy, from scratch, on the episodes so far (the
