@@ -112,6 +112,30 @@ def test_the_object_yaw_turns_toward_the_stage_objects_angle_in_the_text() -> No
         grounded_action(Intent("keep", "up"), held, held, original, yaw="teacher")
 
 
+@pytest.mark.parametrize("task,name,symmetry", [("threading", "needle", 2), ("square", "handle", 2)])
+def test_the_text_gives_the_turn_the_plan_makes_before_grasping(task: str, name: str, symmetry: int) -> None:
+    """The object yaw reads the angle a task's plan turns onto before it grasps: from the state text
+    alone, the yaw error is the plan's own approach turn (to the text's rounding of a degree)."""
+    import math
+
+    from olaf.critic.intent import yaw_error
+    from olaf.envs import geometry
+
+    env = make_env(task)
+    # the yaw each plan turns onto (olaf.envs.threading / olaf.envs.square, the approach phase)
+    expert_yaw = {"threading": lambda: env.needle_yaw,
+                  "square": lambda: math.atan2(*(env.handle_pos - env.nut_pos)[1::-1])}[task]
+    try:
+        for seed in range(6):
+            env.reset(seed=2000 + seed)
+            scene = text_only_scene(task, env.state_text())
+            current = geometry.yaw_of(env.eef_mat)
+            turn = geometry.wrap_angle(expert_yaw() - current, 2 * math.pi / math.lcm(symmetry, 2))
+            assert abs(yaw_error(scene, name) - math.degrees(turn)) < 1.5, (task, seed)
+    finally:
+        env.close()
+
+
 # ("scene", "object") on Can runs the yaw setting's code path but never turns (Can's text gives no
 # angle); that the yaw reads only the scene is by construction (olaf.critic.intent.yaw_error reads only the Scene)
 @pytest.mark.parametrize("gripper,yaw", [("keep", "keep"), ("scene", "keep"), ("scene", "object")])
