@@ -303,33 +303,36 @@ def test_a_correction_giving_the_model_orders_is_flagged_in_the_output(can_inter
     assert [r["flags"] for r in records if r["correction"] == injected] == [flags[name][0]]
 
 
-def test_the_cli_grounded_rule_takes_the_chosen_settings_unless_told(can_interactions: Path, tmp_path: Path) -> None:
+def test_the_cli_grounded_rule_takes_the_chosen_settings_unless_told(can_interactions: Path, tmp_path: Path,
+                                                                     capsys: pytest.CaptureFixture) -> None:
     import h5py
 
+    from olaf.cli import main
     from olaf.data.hdf5 import decode_attr
     from olaf.relabel import CHOSEN_GROUNDED
 
+    # RelabelConfig's own defaults are what every frozen config that names no setting ran with
+    assert (RelabelConfig().rule, RelabelConfig().other, RelabelConfig().gripper, RelabelConfig().yaw) == (
+        "paper", "hold", "keep", "keep")
+
     def olaf(out: str, *args: str) -> dict:
-        done = subprocess.run([sys.executable, "-m", "olaf.cli", "relabel", str(can_interactions), "--out",
-                               str(tmp_path / out), "--critic", "oracle", "--no-cache", *args],
-                              capture_output=True, text=True, timeout=120)
-        assert done.returncode == 0, done.stderr
+        assert main(["relabel", str(can_interactions), "--out", str(tmp_path / out), "--critic", "oracle",
+                     "--no-cache", *args]) == 0
         with h5py.File(tmp_path / out, "r") as f:
             return decode_attr(f["data"].attrs["olaf_relabel"])
 
     chosen = olaf("g.hdf5", "--rule", "grounded")
-    assert {name: chosen[name] for name in CHOSEN_GROUNDED} == CHOSEN_GROUNDED
+    assert {name: chosen[name] for name in CHOSEN_GROUNDED} == dict(CHOSEN_GROUNDED)
     told = olaf("k.hdf5", "--rule", "grounded", "--yaw", "keep", "--other", "hold")
     assert (told["yaw"], told["other"], told["gripper"]) == ("keep", "hold", CHOSEN_GROUNDED["gripper"])
     paper = olaf("p.hdf5")
-    defaults = RelabelConfig()
-    assert (paper["rule"], paper["other"], paper["gripper"], paper["yaw"]) == (
-        "paper", defaults.other, defaults.gripper, defaults.yaw)
-    refused = subprocess.run([sys.executable, "-m", "olaf.cli", "relabel", str(can_interactions), "--out",
-                              str(tmp_path / "x.hdf5"), "--critic", "oracle", "--yaw", "object"],
-                             capture_output=True, text=True, timeout=120)
-    assert refused.returncode == 2 and "setting of the grounded rule" in refused.stderr
-    assert "Traceback" not in refused.stderr
+    assert (paper["rule"], paper["other"], paper["gripper"], paper["yaw"]) == ("paper", "hold", "keep", "keep")
+    capsys.readouterr()
+    assert main(["relabel", str(can_interactions), "--out", str(tmp_path / "x.hdf5"), "--critic", "oracle",
+                 "--yaw", "object", "--gripper", "scene"]) == 2
+    err = capsys.readouterr().err
+    assert "--gripper, --yaw: settings of the grounded rule" in err and "Traceback" not in err
+    assert not (tmp_path / "x.hdf5").exists()
 
 
 def test_make_demo_retrains_with_the_chosen_grounded_rule() -> None:
@@ -338,4 +341,5 @@ def test_make_demo_retrains_with_the_chosen_grounded_rule() -> None:
 
     demo = load_config("demo")
     grounded = [m.relabel for m in demo.methods if m.relabel is not None and m.relabel.rule == "grounded"]
-    assert len(grounded) == 1 and {name: getattr(grounded[0], name) for name in CHOSEN_GROUNDED} == CHOSEN_GROUNDED
+    assert len(grounded) == 1
+    assert {name: getattr(grounded[0], name) for name in CHOSEN_GROUNDED} == dict(CHOSEN_GROUNDED)

@@ -199,7 +199,9 @@ def test_page_pipeline_relabels_retrains_and_evaluates(can_policy: Path, can_dem
         assert _post(base + "/api/confirm", {}, driver)[0] == 400  # nothing to confirm yet
         assert _post(base + "/api/correct", {"text": "Go to your right."}, driver)[0] == 200
         first = until(lambda s: s["status"] == "confirm")["readback"]
-        assert first["intent"] == "right, keep the gripper" and first["move"].startswith("-y (right)"), first
+        # said as the page's pipeline will relabel: the grounded rule, with its action at the stop
+        assert first["intent"] == "right, keep the gripper", first
+        assert "(grounded rule); here: " in first["move"] and "right " in first["move"].split("here: ")[1], first
         # the person sees it is not what they meant and rephrases before anything is saved
         assert _post(base + "/api/correct", {"text": "Go down to the can."}, driver)[0] == 200
         second = until(lambda s: s["status"] == "confirm" and s["readback"]["text"] != "Go to your right.")
@@ -215,7 +217,7 @@ def test_page_pipeline_relabels_retrains_and_evaluates(can_policy: Path, can_dem
         assert (tmp_path / "c_learned" / "policy" / "last.pt").exists()
         with h5py.File(tmp_path / "c_learned" / "relabeled.hdf5", "r") as f:  # the rule chosen on development seeds
             settings = decode_attr(f["data"].attrs["olaf_relabel"])
-        assert {name: settings[name] for name in CHOSEN_GROUNDED} == CHOSEN_GROUNDED
+        assert {name: settings[name] for name in CHOSEN_GROUNDED} == dict(CHOSEN_GROUNDED)
         assert final["videos"], "the retrained policy's rollouts are offered to the page"
         with urllib.request.urlopen(base + "/api/video?name=" + final["videos"][0], timeout=10) as video:
             assert video.headers["Content-Type"] == "video/mp4" and len(video.read()) > 1000

@@ -196,10 +196,14 @@ def _cmd_relabel(args: argparse.Namespace) -> int:
 
     from olaf.relabel import CHOSEN_GROUNDED, RelabelConfig, audit_path, relabel
 
-    # a grounded setting left out takes the chosen rule's (CHOSEN_GROUNDED); any other rule, the default's
+    # a grounded setting left out takes the chosen rule's (CHOSEN_GROUNDED); another rule takes none
+    names = [name for name in CHOSEN_GROUNDED if name != "rule"]
+    given = [name for name in names if getattr(args, name) is not None]
+    if args.rule != "grounded" and given:
+        raise OlafError(f"--{', --'.join(given)}: settings of the grounded rule (--rule grounded); rule "
+                        f"{args.rule!r} takes none")
     defaults = CHOSEN_GROUNDED if args.rule == "grounded" else asdict(RelabelConfig())
-    grounded = {name: defaults[name] if getattr(args, name) is None else getattr(args, name)
-                for name in ("other", "gripper", "yaw")}
+    grounded = {name: defaults[name] if getattr(args, name) is None else getattr(args, name) for name in names}
     config = RelabelConfig(critic=args.critic, proposal=args.proposal, scale=args.scale, mode=args.mode,
                            protocol=args.protocol, feedback=not args.no_feedback, k=args.k,
                            temperature=args.temperature, window=args.window, rule=args.rule, **grounded)
@@ -592,17 +596,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="paper: the chosen candidate (default); grounded: the reader's intent grounded in each "
                         "window step's state text, a full action per step (embedded, keyword or oracle critic); "
                         "teacher: the reference expert's action (a ceiling, simulated-user data)")
+    chosen = "default with --rule grounded, as chosen on development seeds: "
     p.add_argument("--other", choices=OTHER_AXES,
-                   help="the grounded rule's axes the correction does not name (default: the chosen rule's "
-                        f"{CHOSEN_GROUNDED['other']})")
+                   help="the grounded rule's axes the correction does not name "
+                        f"({chosen}{CHOSEN_GROUNDED['other']})")
     p.add_argument("--gripper", choices=GRIPPER_RULES,
                    help="the grounded rule's gripper where the words name none: keep (the policy's) or scene "
-                        "(closed where the state text shows the robot holding the object or at it; the chosen "
-                        "rule's, default)")
+                        "(closed where the state text shows the robot holding the object or at it) "
+                        f"({chosen}{CHOSEN_GROUNDED['gripper']})")
     p.add_argument("--yaw", choices=YAW_RULES,
                    help="the grounded rule's yaw where the words name no turn: keep (the policy's) or object "
                         "(toward the stage object's angle in the state text, before holding it; a turn the words "
-                        "ask toward an object follows the same profile; the chosen rule's, default)")
+                        f"ask toward an object follows the same profile) ({chosen}{CHOSEN_GROUNDED['yaw']})")
     p.add_argument("--overwrite", action="store_true")
     critic_args(p)
     p.set_defaults(func=_cmd_relabel)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import collections
 import json
 import time
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -181,13 +182,14 @@ def make_user(config: InteractConfig) -> User:
     return cls(**config.user_options)
 
 
-def make_reader(critic: str, k: int):
-    """The read-back a person gets (None for "none"), at the K their episodes' labels use."""
+def make_reader(critic: str, k: int, grounded: Mapping[str, str] | None = None):
+    """The read-back a person gets (None for "none"), at the K their episodes' labels use, saying the
+    move of the grounded rule with these settings (None: of the paper's rule)."""
     if critic == "none":
         return None
     from olaf.critic.readback import Reader
 
-    return Reader(CRITICS.check(critic), k=k)
+    return Reader(CRITICS.check(critic), k=k, grounded=grounded)
 
 
 def interact(config: InteractConfig, out: str | Path, overwrite: bool = False, progress: bool = True,

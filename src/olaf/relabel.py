@@ -17,6 +17,7 @@ import os
 import time
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -58,7 +59,7 @@ RULES = ("paper", "grounded", "teacher")
 # with the embedded reader, 0.68 with the oracle), yaw "object" on Square seed 94 (0.68 against 0.22
 # without; on Can it changes nothing). RelabelConfig's own defaults stay as they were, so frozen
 # configs keep their meaning; `olaf relabel --rule grounded`, the page's pipeline and `make demo` take these.
-CHOSEN_GROUNDED = {"rule": "grounded", "other": "object", "gripper": "scene", "yaw": "object"}
+CHOSEN_GROUNDED = MappingProxyType({"rule": "grounded", "other": "object", "gripper": "scene", "yaw": "object"})
 # The order a results key names the settings in (olaf.experiments); every field is listed.
 _KEY_ORDER = ("critic", "proposal", "mode", "scale", "feedback", "k", "window", "protocol", "temperature", "rule",
               "other", "gripper", "yaw", "reference")

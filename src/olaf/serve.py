@@ -46,6 +46,7 @@ from olaf.evaluate import check_task
 from olaf.interact import make_reader, run_interaction_episode
 from olaf.policies.checkpoint import load_policy
 from olaf.policies.runner import PolicyRunner
+from olaf.relabel import CHOSEN_GROUNDED, RelabelConfig
 from olaf.seeds import interaction_seed
 from olaf.signals import Terminated, stop_on_sigterm
 from olaf.users.human import Controls, HumanUser, Quit
@@ -128,7 +129,10 @@ class Session:
         check_task(info, config.task)
         self.runner = PolicyRunner(policy)
         self.controls = Controls(hz=config.hz)
-        self.reader = make_reader(config.readback, config.k)
+        # the relabel the page's pipeline gives: the grounded rule chosen on development seeds, read by
+        # the offline critic; the read-back says its move
+        self.relabel_settings = RelabelConfig(**CHOSEN_GROUNDED)
+        self.reader = make_reader(config.readback, config.k, CHOSEN_GROUNDED)
         self.user = HumanUser(self.controls, on_step=self._grab, reader=self.reader)
         self.corrections: list[dict] = []  # every read-back of the session, with its episode
         self.saved: list[dict] = []  # every saved episode: index, steps, stops, success
@@ -242,7 +246,7 @@ class Session:
         """Relabel (the chosen grounded rule, embedded critic), retrain on demos + relabeled data, evaluate
         before and after."""
         from olaf.evaluate import evaluate
-        from olaf.relabel import CHOSEN_GROUNDED, RelabelConfig, relabel
+        from olaf.relabel import relabel
         from olaf.retrain import retrain_config
         from olaf.train import train
 
@@ -260,8 +264,7 @@ class Session:
             try:
                 folder = self.out.with_name(self.out.stem + "_learned")
                 folder.mkdir(exist_ok=True)
-                # the grounded rule chosen on development seeds, read by the offline critic
-                settings = RelabelConfig(**CHOSEN_GROUNDED).resolved()
+                settings = self.relabel_settings.resolved()
                 self.pipeline = f"running: relabeling with the grounded rule, read by the {settings.critic} critic"
                 relabeled = relabel(self.out, folder / "relabeled.hdf5", settings, overwrite=True, progress=False)
                 self.pipeline = "running: retraining on demos + relabeled data"

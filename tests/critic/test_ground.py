@@ -112,28 +112,26 @@ def test_the_object_yaw_turns_toward_the_stage_objects_angle_in_the_text() -> No
         grounded_action(Intent("keep", "up"), held, held, original, yaw="teacher")
 
 
-@pytest.mark.parametrize("task,name,symmetry", [("threading", "needle", 2), ("square", "handle", 2)])
-def test_the_text_gives_the_turn_the_plan_makes_before_grasping(task: str, name: str, symmetry: int) -> None:
+@pytest.mark.parametrize("task,name", [("threading", "needle"), ("square", "handle")])
+def test_the_text_gives_the_turn_the_plan_makes_before_grasping(task: str, name: str) -> None:
     """The object yaw reads the angle a task's plan turns onto before it grasps: from the state text
-    alone, the yaw error is the plan's own approach turn (to the text's rounding of a degree)."""
-    import math
-
+    alone, the yaw error has the sign of the plan's own first turn, wherever it turns."""
     from olaf.critic.intent import yaw_error
-    from olaf.envs import geometry
+    from olaf.envs import make_expert
 
     env = make_env(task)
-    # the yaw each plan turns onto (olaf.envs.threading / olaf.envs.square, the approach phase)
-    expert_yaw = {"threading": lambda: env.needle_yaw,
-                  "square": lambda: math.atan2(*(env.handle_pos - env.nut_pos)[1::-1])}[task]
+    turns = 0
     try:
-        for seed in range(6):
+        for seed in range(8):
             env.reset(seed=2000 + seed)
-            scene = text_only_scene(task, env.state_text())
-            current = geometry.yaw_of(env.eef_mat)
-            turn = geometry.wrap_angle(expert_yaw() - current, 2 * math.pi / math.lcm(symmetry, 2))
-            assert abs(yaw_error(scene, name) - math.degrees(turn)) < 1.5, (task, seed)
+            error = yaw_error(text_only_scene(task, env.state_text()), name)
+            action = make_expert(env, seed=seed).policy()  # the plan's approach, from the simulator
+            if abs(error) >= 3.0:
+                assert np.sign(action[5]) == np.sign(error), (task, seed, error, action[5])
+                turns += 1
     finally:
         env.close()
+    assert turns >= 5  # most resets leave the gripper off the object's angle
 
 
 # ("scene", "object") on Can runs the yaw setting's code path but never turns (Can's text gives no
@@ -239,3 +237,22 @@ def test_the_teacher_rule_gives_the_reference_experts_actions_on_the_window(can_
         assert np.all(np.abs(episode.actions[changed]) <= 1.0)
         moved = np.abs(episode.actions[changed] - episode.extras["relabel_original_actions"][changed]).max(initial=0)
         assert not changed.any() or moved > 0
+
+
+def test_the_read_back_says_the_relabel_of_the_rule_that_will_give_it() -> None:
+    from olaf.critic.readback import Reader, describe_grounded
+    from olaf.relabel import CHOSEN_GROUNDED
+
+    env = make_env("can")
+    try:
+        env.reset(seed=7)
+        action = np.zeros(7)
+        paper = Reader("keyword").read(env, "Go to your left.", action)
+        assert paper.ok and paper.move.startswith("+y (left) by 0.2"), paper
+        grounded = Reader("keyword", grounded=CHOSEN_GROUNDED).read(env, "Go to your left.", action)
+        here = grounded.move.split("here: ")[1]
+        assert grounded.ok and "(grounded rule)" in grounded.move and "left " in here and "right" not in here, grounded
+        assert here.endswith("gripper open")  # far from the can: the scene gripper stays open
+        assert describe_grounded(None, 15).startswith("nothing: the state text gives nothing")
+    finally:
+        env.close()

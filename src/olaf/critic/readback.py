@@ -2,15 +2,18 @@
 
 At a stop the person's words are read by the same critic that will relabel the episode, at the
 same state (the stop's) and with the same original action (the policy's last), so the read-back
-is the relabel the K steps before the stop will get: "left, keep the gripper: +y (left) by 0.2 on
-each of the 15 steps before the stop". A misread ("scoot back the other way" read as *right*)
-is seen at once, and the person can rephrase before the episode is saved.
+is the relabel the K steps before the stop will get, under the rule that will relabel them: the
+paper's ("left, keep the gripper: +y (left) by 0.2 on each of the 15 steps before the stop") or
+the grounded rule (a full action from each step's own state; said with the action it gives at the
+stop). A misread ("scoot back the other way" read as *right*) is seen at once, and the person can
+rephrase before the episode is saved.
 """
 
 from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -19,7 +22,7 @@ import numpy as np
 from olaf.critic import DEFAULT_CRITIC
 from olaf.critic.base import Decision, Query
 from olaf.critic.intent import ONEDIM_MOVES
-from olaf.critic.scene import scene_of
+from olaf.critic.scene import scene_of, text_only_scene
 from olaf.data.interactions import DEFAULT_K
 from olaf.envs.base import TaskEnv
 
@@ -76,15 +79,31 @@ def describe(decision: Decision, scale: float, k: int) -> tuple[str, str]:
     return ", ".join(words), move
 
 
+def describe_grounded(action: np.ndarray | None, k: int) -> str:
+    """The grounded rule's relabel in words, with the action it gives at the stop's state text."""
+    if action is None:
+        return "nothing: the state text gives nothing to ground these words in"
+    parts = [f"{MOVE_WORDS[(axis, 1 if action[i] > 0 else -1)]} {abs(action[i]):.2f}"
+             for i, axis in enumerate(("x", "y", "z")) if abs(action[i]) >= 0.05]
+    if abs(action[5]) >= 0.05:
+        parts.append(f"{MOVE_WORDS[('yaw', 1 if action[5] > 0 else -1)]} {abs(action[5]):.2f}")
+    parts.append("gripper " + ("closed" if action[6] > 0 else "open"))
+    return (f"a full action on each of the {k} steps before the stop, from that step's own state (grounded "
+            f"rule); here: {', '.join(parts)}")
+
+
 class Reader:
     """Reads corrections with a critic at the robot's current state (call from the thread that owns
     the environment). The critic is built on first use, or ahead of time by :meth:`warm` (the
-    embedded model takes seconds to load)."""
+    embedded model takes seconds to load). ``grounded``: the grounded rule's settings (``other``,
+    ``gripper``, ``yaw``, as olaf.relabel.RelabelConfig names them) where the episodes will be
+    relabeled by that rule, so the read-back says its move; None: the paper's rule."""
 
-    def __init__(self, critic: str = DEFAULT_CRITIC, k: int = DEFAULT_K, scale: float | None = None) -> None:
+    def __init__(self, critic: str = DEFAULT_CRITIC, k: int = DEFAULT_K, scale: float | None = None,
+                 grounded: Mapping[str, str] | None = None) -> None:
         from olaf.critic.proposals import DEFAULT_SCALE
 
-        self.name, self.k = critic, k
+        self.name, self.k, self.grounded = critic, k, grounded
         self.scale = DEFAULT_SCALE if scale is None else scale
         self._critic = None
         self._lock = threading.Lock()
@@ -113,5 +132,19 @@ class Reader:
         except Exception as exc:  # a critic that cannot answer (an endpoint down): said, not hidden
             return ReadBack(text, False, "", "", error=str(exc), seconds=time.perf_counter() - start)
         intent, move = describe(decision, self.scale, self.k)
+        if decision.ok and self.grounded is not None:
+            move = ("nothing: the grounded rule needs a reader's intent, which this critic does not give"
+                    if not isinstance(decision.audit.get("intent"), dict) else
+                    describe_grounded(self._grounded(env, query, decision), self.k))
         return ReadBack(text, decision.ok, intent, move, decision.index, decision.grip_name(), decision.error,
                         time.perf_counter() - start)
+
+    def _grounded(self, env: TaskEnv, query: Query, decision: Decision) -> np.ndarray | None:
+        """The grounded rule's action at the stop, from its state text alone (as the relabel does)."""
+        from olaf.critic.ground import grounded_action
+        from olaf.critic.intent import Intent
+
+        scene = text_only_scene(env.name, query.state_text)
+        settings = self.grounded
+        return grounded_action(Intent(**decision.audit["intent"]), scene, scene, query.original, settings["other"],
+                               scene, settings["gripper"], settings["yaw"])
