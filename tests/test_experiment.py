@@ -57,6 +57,21 @@ def test_no_test_config_runs_a_development_seed(benchmark_configs: list[tuple[Pa
                 assert not shared, f"{path.name} runs development seeds {sorted(shared)} on {task}"
 
 
+def test_no_config_reruns_a_read_test_seed(benchmark_configs: list[tuple[Path, ExperimentConfig]]) -> None:
+    """Test seeds whose data was read (benchmarks/read_seeds.json) are run by the configs that read
+    them and no other, so no later choice is tested on them as if they were fresh."""
+    import json
+
+    read = json.loads((Path(__file__).parents[1] / "benchmarks" / "read_seeds.json").read_text())["seeds"]
+    names = {path.name for path, _ in benchmark_configs}
+    for entry in read:
+        assert set(entry["read_by"]) <= names, f"read_seeds.json names configs that do not exist: {entry['read_by']}"
+        for path, config in benchmark_configs:
+            shared = set(entry["seeds"]) & set(config.seeds) if entry["task"] in config.tasks else set()
+            assert not shared or path.name in entry["read_by"], (
+                f"{path.name} runs {entry['task']} seeds {sorted(shared)}, read by {entry['read_by']}")
+
+
 def test_table1_plan_shares_interactions_between_methods() -> None:
     config = load_config("table1")
     stages = plan(config)
