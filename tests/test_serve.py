@@ -106,7 +106,8 @@ def test_browser_teach_session(can_policy: Path, can_demos: Path, tmp_path: Path
         until(lambda: status() == "confirm", "the read-back")
         intent = browser.find_element(By.ID, "rb_intent").text
         move = browser.find_element(By.ID, "rb_move").text
-        assert intent.startswith("left") and move.startswith("+y (left) by 0.2"), (intent, move)
+        assert intent.startswith("left") and "(grounded rule); here: " in move, (intent, move)
+        assert "left " in move.split("here: ")[1], move  # the pipeline's rule, with its action at the stop
         assert "waiting for you" in browser.find_element(By.ID, "corrections").text
         browser.save_screenshot(str(tmp_path / "readback.png"))
         browser.find_element(By.ID, "confirm").click()
