@@ -191,7 +191,6 @@ def _critic_options(pairs: list[str]) -> dict:
 
 
 def _cmd_relabel(args: argparse.Namespace) -> int:
-    from dataclasses import asdict
     from pathlib import Path
 
     from olaf.relabel import CHOSEN_GROUNDED, RelabelConfig, audit_path, relabel
@@ -202,8 +201,8 @@ def _cmd_relabel(args: argparse.Namespace) -> int:
     if args.rule != "grounded" and given:
         raise OlafError(f"--{', --'.join(given)}: settings of the grounded rule (--rule grounded); rule "
                         f"{args.rule!r} takes none")
-    defaults = CHOSEN_GROUNDED if args.rule == "grounded" else asdict(RelabelConfig())
-    grounded = {name: defaults[name] if getattr(args, name) is None else getattr(args, name) for name in names}
+    grounded = {name: CHOSEN_GROUNDED[name] if getattr(args, name) is None else getattr(args, name)
+                for name in names} if args.rule == "grounded" else {}
     config = RelabelConfig(critic=args.critic, proposal=args.proposal, scale=args.scale, mode=args.mode,
                            protocol=args.protocol, feedback=not args.no_feedback, k=args.k,
                            temperature=args.temperature, window=args.window, rule=args.rule, **grounded)

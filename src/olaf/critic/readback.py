@@ -144,7 +144,6 @@ class Reader:
         from olaf.critic.ground import grounded_action
         from olaf.critic.intent import Intent
 
-        scene = text_only_scene(env.name, query.state_text)
-        settings = self.grounded
-        return grounded_action(Intent(**decision.audit["intent"]), scene, scene, query.original, settings["other"],
-                               scene, settings["gripper"], settings["yaw"])
+        scene = text_only_scene(env.name, query.state_text)  # the stop is the window's first and last step here
+        return grounded_action(Intent(**decision.audit["intent"]), scene, scene, query.original,
+                               self.grounded["other"], scene, self.grounded["gripper"], self.grounded["yaw"])
