@@ -9,7 +9,8 @@ grounded rule's ``SPEED`` is its median on Can's demos, 0.79 on 2026-12-19, pipe
 closes the gripper, over the stage's object in the state text as the grounded rule sees it
 (``text_only_scene``): its sideways distance and its height above the object's position, in cm
 (``GRASP_XY_CM`` 1.5 and ``GRASP_ABOVE_CM`` 3 on Can: sideways median 1.4, height 0 to 3 from the
-10th to the 90th percentile).
+10th to the 90th percentile), and, where the text gives the object an angle, the yaw error left
+to turn (:func:`olaf.critic.intent.yaw_error`) when they close.
 """
 
 from __future__ import annotations
@@ -69,7 +70,9 @@ def _first_close(episode) -> np.ndarray:
 
 
 def first_close(env, path: str, task: str) -> None:
-    sideways, above = [], []
+    from olaf.critic.intent import yaw_error
+
+    sideways, above, turn = [], [], []
     for _, _, scene in text_scenes(env, path, task, _first_close):
         key = scene.landmark(scene.stage_target)
         if key is None:
@@ -77,10 +80,16 @@ def first_close(env, path: str, task: str) -> None:
         offset = scene.landmarks[key] - scene.robot_pos
         sideways.append(float(np.linalg.norm(offset[:2])))
         above.append(float(-offset[2]))
+        error = yaw_error(scene)
+        if error is not None:
+            turn.append(abs(error))
     print(f"  first close ({len(sideways)} demos), over the stage's object in the state text, cm, "
           "percentiles 10/50/90:")
     print("    sideways", np.percentile(sideways, [10, 50, 90]).round(1),
           " above", np.percentile(above, [10, 50, 90]).round(1))
+    if turn:
+        print(f"    |yaw error| to the object's angle, degrees ({len(turn)} demos whose text gives it):",
+              np.percentile(turn, [10, 50, 90]).round(1), " max", round(max(turn), 1))
 
 
 YAW_BINS = (0, 2, 5, 10, 20, 40, 90)  # |yaw error| bins, degrees

@@ -24,6 +24,17 @@ square nut fits a peg four ways) and ``policy`` (the policy's own sign). A rule 
 agrees near 100%, an unrelated one near 50%.
 
     .venv/bin/python benchmarks/development/relabel_vs_teacher.py RUN_FOLDER --task square --seed 94 --yaw-by-stage
+
+With ``--gripper-zone``, instead: where the teacher closes, against the grounded rule's scene
+gripper (:func:`olaf.critic.ground.scene_gripper`). On the same replayed window steps, the
+gripper height above the stage object in the text, where the teacher closes and where it is open
+(percentiles), and how often the scene gripper's command is the teacher's with the zone's height
+(``GRASP_ABOVE_CM``) and its yaw gate (``aligned_deg``: closing at the object only once turned onto
+its angle in the text) set to each of a few values (``ZONES``), on all the steps and on those the
+text shows not holding, beside the policy's own gripper. Chooses nothing: it prints what each zone
+would give.
+
+    .venv/bin/python benchmarks/development/relabel_vs_teacher.py RUN_FOLDER --task threading --seed 97 --gripper-zone
 """
 
 from __future__ import annotations
@@ -53,6 +64,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=93)
     parser.add_argument("--yaw-by-stage", action="store_true",
                         help="where the teacher turns, by the stage the state text gives, and what predicts it")
+    parser.add_argument("--gripper-zone", action="store_true",
+                        help="where the teacher closes, against the scene gripper's zone at a few heights")
     args = parser.parse_args()
     here = args.folder / args.task / f"seed{args.seed}"
     teachers = sorted(here.glob("*__relabel_*_teacher*.hdf5"))
@@ -60,6 +73,9 @@ def main() -> None:
         raise SystemExit(f"{here}: no teacher relabeling")
     if args.yaw_by_stage:
         yaw_by_stage(teachers[0], args.task)
+        return
+    if args.gripper_zone:
+        gripper_zone(teachers[0], args.task)
         return
     teacher = load(teachers[0])
     print("| relabeling | steps | distance before | after | removed | cosine with the teacher's change "
@@ -98,6 +114,68 @@ def main() -> None:
               f"| {np.mean(grip_before):.0%} | {np.mean(grip_after):.0%} | {np.mean(missed):.0%} |")
 
 
+def window_scenes(path: Path, task: str):
+    """Each teacher-relabeled window step of the relabeling at ``path``: (its scene rebuilt from the
+    state text alone, as the grounded rule sees it; the teacher's action; the policy's action)."""
+    from olaf.critic.scene import text_only_scene
+    from olaf.data.hdf5 import env_args_of
+    from olaf.envs import env_from_args
+
+    with open_dataset(path) as f:
+        env = env_from_args(env_args_of(f), str(path))
+    try:
+        for _, episode in iter_episodes(path):
+            status = episode.extras[STATUS_KEY]
+            policy = episode.extras["relabel_original_actions"]
+            for i in np.flatnonzero(status == RelabelStatus.RELABELED):
+                env.set_state(episode.states[i])
+                yield text_only_scene(task, env.state_text()), episode.actions[i], policy[i]
+    finally:
+        env.close()
+
+
+# the zones --gripper-zone compares: (height above the object, cm; the yaw left to turn onto its angle, degrees,
+# or None: not asked); the first is the rule's gripper "scene"
+ZONES = ((3.0, None), (2.0, None), (1.0, None), (0.5, None), (3.0, 5.0), (3.0, 3.0), (3.0, 2.0), (1.0, 3.0))
+
+
+def gripper_zone(path: Path, task: str) -> None:
+    """The ``--gripper-zone`` tables of the teacher relabeling at ``path`` (the module's docstring)."""
+    from olaf.critic.ground import GRASP_XY_CM, at_object
+
+    steps = list(window_scenes(path, task))
+    held = np.array([scene.holding for scene, _, _ in steps])
+    wanted = np.array([teacher[6] > 0 for _, teacher, _ in steps])
+    own = np.array([policy[6] > 0 for _, _, policy in steps])
+    print(f"{path.name}: {len(steps)} window steps the teacher relabeled; {held.sum()} the text shows holding")
+    print("| not holding, within the zone's sideways reach | steps | height above the object, cm: 10th | 50th | 90th |")
+    print("|---|---|---|---|---|")
+    near = defaultdict(list)
+    for (scene, _, _), closed in zip(steps, wanted):
+        key = scene.landmark(scene.stage_target)
+        if scene.holding or key is None:
+            continue
+        offset = scene.landmarks[key].astype(np.float64) - scene.robot_pos.astype(np.float64)
+        if float(np.linalg.norm(offset[:2])) < GRASP_XY_CM:
+            near[bool(closed)].append(-float(offset[2]))
+    for label, closed in (("teacher closed", True), ("teacher open", False)):
+        heights = near[closed]
+        cells = " | ".join(f"{np.percentile(heights, q):+.1f}" for q in (10, 50, 90)) if heights else "- | - | -"
+        print(f"| {label} | {len(heights)} | {cells} |")
+    print()
+    print("| zone: height, cm | yaw left, degrees | gripper as the teacher's: all | not holding "
+          "| closes, teacher open |")
+    print("|---|---|---|---|---|")
+    for above, aligned in ZONES:
+        closes = held | np.array([at_object(scene, above_cm=above, aligned_deg=aligned) for scene, _, _ in steps])
+        agree = closes == wanted
+        rule = " (gripper scene)" if (above, aligned) == ZONES[0] else ""
+        print(f"| {above:.1f}{rule} | {'-' if aligned is None else f'{aligned:.0f}'} | {agree.mean():.0%} "
+              f"| {agree[~held].mean():.0%} | {(closes & ~wanted).mean():.0%} |")
+    print(f"| the policy's own gripper | | {(own == wanted).mean():.0%} | {(own == wanted)[~held].mean():.0%} "
+          f"| {(own & ~wanted).mean():.0%} |")
+
+
 def object_turn(scene, period: float) -> int | None:
     """The sense of the turn onto the stage object's angle modulo ``period`` degrees (180: the
     grounded rule's, :func:`olaf.critic.intent.yaw_error`)."""
@@ -109,33 +187,19 @@ def object_turn(scene, period: float) -> int | None:
 
 def yaw_by_stage(path: Path, task: str) -> None:
     """The ``--yaw-by-stage`` table of the teacher relabeling at ``path`` (the module's docstring)."""
-    from olaf.critic.scene import text_only_scene
-    from olaf.data.hdf5 import env_args_of
-    from olaf.envs import env_from_args
-
-    with open_dataset(path) as f:
-        env = env_from_args(env_args_of(f), str(path))
     rows: dict[str, dict[str, list]] = defaultdict(lambda: defaultdict(list))
-    try:
-        for _, episode in iter_episodes(path):
-            status = episode.extras[STATUS_KEY]
-            policy = episode.extras["relabel_original_actions"]
-            for i in np.flatnonzero(status == RelabelStatus.RELABELED):
-                env.set_state(episode.states[i])
-                scene = text_only_scene(task, env.state_text())
-                group = rows[f"{scene.stage}{' (holding)' if scene.holding else ''}"]
-                teacher, own = float(episode.actions[i, 5]), float(policy[i, 5])
-                group["teacher"].append(abs(teacher))
-                group["policy"].append(abs(own))
-                if abs(teacher) > TURNING:
-                    sense = 1 if teacher > 0 else -1
-                    for name, proposed in (("object angle", object_turn(scene, 180.0)),
-                                           ("object angle, quarter", object_turn(scene, 90.0)),
-                                           ("policy", (1 if own > 0 else -1) if abs(own) > 1e-6 else None)):
-                        if proposed is not None:
-                            group["agrees: " + name].append(proposed == sense)
-    finally:
-        env.close()
+    for scene, teacher_action, policy_action in window_scenes(path, task):
+        group = rows[f"{scene.stage}{' (holding)' if scene.holding else ''}"]
+        teacher, own = float(teacher_action[5]), float(policy_action[5])
+        group["teacher"].append(abs(teacher))
+        group["policy"].append(abs(own))
+        if abs(teacher) > TURNING:
+            sense = 1 if teacher > 0 else -1
+            for name, proposed in (("object angle", object_turn(scene, 180.0)),
+                                   ("object angle, quarter", object_turn(scene, 90.0)),
+                                   ("policy", (1 if own > 0 else -1) if abs(own) > 1e-6 else None)):
+                if proposed is not None:
+                    group["agrees: " + name].append(proposed == sense)
     rules = ("object angle", "object angle, quarter", "policy")
     print(f"{path.name}: window steps the teacher relabeled, by the stage guessed from the state text")
     print("| guessed stage | steps | teacher's mean abs yaw | policy's | turning steps | "

@@ -600,8 +600,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the grounded rule's axes the correction does not name "
                         f"({chosen}{CHOSEN_GROUNDED['other']})")
     p.add_argument("--gripper", choices=GRIPPER_RULES,
-                   help="the grounded rule's gripper where the words name none: keep (the policy's) or scene "
-                        "(closed where the state text shows the robot holding the object or at it) "
+                   help="the grounded rule's gripper where the words name none: keep (the policy's), scene "
+                        "(closed where the state text shows the robot holding the object or at it) or aligned "
+                        "(at it only once turned onto its angle in the text) "
                         f"({chosen}{CHOSEN_GROUNDED['gripper']})")
     p.add_argument("--yaw", choices=YAW_RULES,
                    help="the grounded rule's yaw where the words name no turn: keep (the policy's) or object "

@@ -96,8 +96,9 @@ class RelabelConfig:
     rule: str = "paper"
     reference: str = "teacher"  # the "teacher" rule's expert: "teacher" (Markov) or "plan"
     other: str = "hold"  # the grounded rule's axes the correction does not name (olaf.critic.ground.OTHER_AXES)
-    # the grounded rule's gripper where the words name none: "keep" (the policy's) or "scene" (closed where
-    # the text shows the robot holding the object or at it; olaf.critic.ground.GRIPPER_RULES)
+    # the grounded rule's gripper where the words name none: "keep" (the policy's), "scene" (closed where
+    # the text shows the robot holding the object or at it) or "aligned" (at it and turned onto its angle in
+    # the text; olaf.critic.ground.GRIPPER_RULES)
     gripper: str = "keep"
     # the grounded rule's yaw where the words name no turn: "keep" (the policy's) or "object" (toward the
     # stage object's angle in the text before the robot holds it, at the demos' yaw profile, which a turn

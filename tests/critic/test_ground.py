@@ -87,6 +87,28 @@ def _square(robot_yaw: float, handle_yaw: float, holding: bool = False):
     return scene
 
 
+def test_the_aligned_gripper_closes_at_the_object_once_turned_onto_its_angle() -> None:
+    def at_handle(robot_yaw: float) -> object:  # on the handle sideways, 1 cm above its position
+        text = (f"Robot Position: [-4 10 84]\nRobot Angles: [0 0 {robot_yaw}]\nHandle Position: [-4 10 83]\n"
+                "Handle Angles: [0 0 40]\nNut Position: [-8 10 83]\nPeg Position: [22 10 85]\n"
+                "Gripper Opening: [71]")
+        return scene_from_state(parse_state_text(text), {"rod": "peg"}, stage="grasp", stage_target="handle",
+                                stage_purpose="grab the handle")
+
+    for robot_yaw, closes in ((40, True), (42, True), (221, True), (37, False), (10, False), (-135, False)):
+        here = at_handle(robot_yaw)  # 221: one degree off the handle's angle turned a half turn
+        action = grounded_action(Intent("keep", "none"), here, here, ORIGINAL, gripper="aligned")
+        assert action[6] == (1.0 if closes else -1.0), robot_yaw
+        assert grounded_action(Intent("keep", "none"), here, here, ORIGINAL, gripper="scene")[6] == 1.0
+    turning = at_handle(10)
+    assert grounded_action(Intent("close", "none"), turning, turning, ORIGINAL, gripper="aligned")[6] == 1.0  # words
+    held = at_handle(10)
+    held.holding = True  # holding: closed whatever the angle
+    assert grounded_action(Intent("keep", "up"), held, held, ORIGINAL, gripper="aligned")[6] == 1.0
+    can = _scene((3, -15, 86))  # Can's text gives no angle: aligned is scene
+    assert grounded_action(Intent("keep", "down"), can, can, ORIGINAL, gripper="aligned")[6] == 1.0
+
+
 def test_the_object_yaw_turns_toward_the_stage_objects_angle_in_the_text() -> None:
     original = ORIGINAL.copy()  # the policy turns +0.1, whatever the handle's angle
     for robot, handle, sense in ((10, 40, 1), (10, -20, -1), (80, -80, 1), (-30, 120, -1)):  # 180-degree symmetry
@@ -134,9 +156,11 @@ def test_the_text_gives_the_turn_the_plan_makes_before_grasping(task: str, name:
     assert turns >= 5  # most resets leave the gripper off the object's angle
 
 
-# ("scene", "object") on Can runs the yaw setting's code path but never turns (Can's text gives no
-# angle); that the yaw reads only the scene is by construction (olaf.critic.intent.yaw_error reads only the Scene)
-@pytest.mark.parametrize("gripper,yaw", [("keep", "keep"), ("scene", "keep"), ("scene", "object")])
+# ("scene", "object") and ("aligned", "object") on Can run those settings' code paths but never turn or
+# wait to turn (Can's text gives no angle); that the yaw and the aligned gripper read only the scene is by
+# construction (olaf.critic.intent.yaw_error reads only the Scene)
+@pytest.mark.parametrize("gripper,yaw", [("keep", "keep"), ("scene", "keep"), ("scene", "object"),
+                                         ("aligned", "object")])
 def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_path: Path,
                                                     monkeypatch: pytest.MonkeyPatch, gripper: str, yaw: str) -> None:
     """Relabels from scenes rebuilt from each step's state text alone equal the pipeline's, and the

@@ -31,7 +31,9 @@ machine or any simulator state the text does not carry.
 - The gripper: the intent's command. Where the words name none ("keep"), ``gripper`` decides:
   ``keep`` the policy's own command, or ``scene``: closed where the text shows the robot holding
   the object or at it (within ``GRASP_XY_CM`` sideways and ``GRASP_ABOVE_CM`` above its position,
-  where the scripted demos of every task close), open elsewhere.
+  where the scripted demos of every task close), open elsewhere; ``aligned``: the same, but at the
+  object only once turned onto its angle in the text within ``GRASP_ALIGNED_DEG`` (where the text
+  gives it one; Can's does not, so there it is ``scene``).
 
 Speeds are the demos' (``SPEED``: the median dominant-axis |action| of Can's scripted demos,
 ``YAW_SPEED`` the median |yaw action| where the demos turn); within ``SLOW_CM`` of a goal the command
@@ -51,7 +53,7 @@ YAW_SPEED = 0.25  # median |yaw action| over the demo steps that turn (the same 
 SLOW_CM = 3.0  # a goal nearer than this: the command shrinks linearly to 0
 DISPLACEMENT_CM = 5.0  # how far a direction asks to go from where the window began, with no object that way
 OTHER_AXES = ("hold", "original", "zero", "object")
-GRIPPER_RULES = ("keep", "scene")
+GRIPPER_RULES = ("keep", "scene", "aligned")
 YAW_RULES = ("keep", "object")
 # The demos' yaw action against the yaw error the state text shows (the stage object's angle minus the
 # gripper's, modulo 180 degrees, not holding): median +0.13 at 2-5 degrees, +0.35 at 5-10, +0.74 at 10-20,
@@ -66,6 +68,13 @@ YAW_FULL_DEG = 20.0
 # (Threading, 15) and 1.0 (Coffee, 20), 0 to 1 cm above the object (demo_speed.py --task, 2026-12-20)
 GRASP_XY_CM = 1.5
 GRASP_ABOVE_CM = 3.0
+# Gripper "aligned": at the object, close only once the text's yaw error to its angle is at most this. The
+# scripted demos first close with |yaw error| 0 / 2 / 3 degrees (10th / 50th / 90th percentile; Threading,
+# development seed 97's 15 demos) and 0 / 1 / 3 (Square, seed 94's demo seeds, 80 demos) (demo_speed.py
+# --task, 2026-12-22). On Threading seed 97's window steps the scene gripper agrees with the plan's on 85%
+# with no gate, 87% at 5 degrees, 88% at 3 and 90% at 2 (the policy's own gripper: 82%): the scene
+# gripper closes at the needle while the plan still turns onto it (relabel_vs_teacher.py --gripper-zone)
+GRASP_ALIGNED_DEG = 2.0
 AXES = {"x": 0, "y": 1, "z": 2}
 
 
@@ -102,18 +111,26 @@ def _toward(scene: Scene, name: str | None) -> np.ndarray | None:
     return _servo(delta)
 
 
-def at_object(scene: Scene) -> bool:
-    """Whether the text shows the gripper where the demos close on the stage's object."""
+def at_object(scene: Scene, *, above_cm: float = GRASP_ABOVE_CM, aligned_deg: float | None = None) -> bool:
+    """Whether the text shows the gripper where the demos close on the stage's object: within
+    ``GRASP_XY_CM`` sideways and ``above_cm`` above it and, with ``aligned_deg``, turned onto its
+    angle within that many degrees where the text gives it one (:func:`~olaf.critic.intent.yaw_error`)."""
     key = scene.landmark(scene.stage_target)
     if key is None:
         return False
     offset = scene.landmarks[key].astype(np.float64) - scene.robot_pos.astype(np.float64)
-    return float(np.linalg.norm(offset[:2])) < GRASP_XY_CM and -GRASP_ABOVE_CM <= offset[2] <= 0.5
+    if not (float(np.linalg.norm(offset[:2])) < GRASP_XY_CM and -above_cm <= offset[2] <= 0.5):
+        return False
+    if aligned_deg is None:
+        return True
+    error = yaw_error(scene)
+    return error is None or abs(error) <= aligned_deg
 
 
-def scene_gripper(scene: Scene) -> float:
-    """The gripper the text asks for when the words name none: closed holding or at the object."""
-    return 1.0 if scene.holding or at_object(scene) else -1.0
+def scene_gripper(scene: Scene, *, aligned_deg: float | None = None) -> float:
+    """The gripper the text asks for when the words name none: closed holding or at the object
+    (``aligned_deg``: and turned onto its angle, :func:`at_object`)."""
+    return 1.0 if scene.holding or at_object(scene, aligned_deg=aligned_deg) else -1.0
 
 
 def _yaw_profile(error_deg: float) -> float:
@@ -135,8 +152,8 @@ def grounded_action(intent: Intent, scene: Scene, anchor: Scene, original: np.nd
         raise ValueError(f"yaw must be one of {YAW_RULES}, got {yaw!r}")
     original = np.asarray(original, dtype=np.float64)
     action = original.copy()
-    if intent.gripper == "keep" and gripper == "scene":
-        action[6] = scene_gripper(scene)
+    if intent.gripper == "keep" and gripper != "keep":
+        action[6] = scene_gripper(scene, aligned_deg=GRASP_ALIGNED_DEG if gripper == "aligned" else None)
     else:
         action[6] = gripper_value(intent.gripper, original)
     here, start = scene.robot_pos.astype(np.float64), anchor.robot_pos.astype(np.float64)
