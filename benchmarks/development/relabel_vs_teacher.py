@@ -31,8 +31,9 @@ gripper height above the stage object in the text, where the teacher closes and 
 (percentiles), and how often the scene gripper's command is the teacher's with the zone's height
 (``GRASP_ABOVE_CM``) and its yaw gate (``aligned_deg``: closing at the object only once turned onto
 its angle in the text) set to each of a few values (``ZONES``), on all the steps and on those the
-text shows not holding, beside the policy's own gripper. Chooses nothing: it prints what each zone
-would give.
+text shows not holding, beside the policy's own gripper; and the steps by whether the text shows
+holding, whether the simulator holds (which the rule never reads) and the teacher's command, with
+the gripper's opening in the text. Chooses nothing: it prints what each zone would give.
 
     .venv/bin/python benchmarks/development/relabel_vs_teacher.py RUN_FOLDER --task threading --seed 97 --gripper-zone
 """
@@ -116,8 +117,9 @@ def main() -> None:
 
 def window_scenes(path: Path, task: str):
     """Each teacher-relabeled window step of the relabeling at ``path``: (its scene rebuilt from the
-    state text alone, as the grounded rule sees it; the teacher's action; the policy's action)."""
-    from olaf.critic.scene import text_only_scene
+    state text alone, as the grounded rule sees it; the teacher's action; the policy's action; whether
+    the simulator holds the object, which the rule never reads; the gripper's opening in the text)."""
+    from olaf.critic.scene import parse_state_text, text_only_scene
     from olaf.data.hdf5 import env_args_of
     from olaf.envs import env_from_args
 
@@ -129,7 +131,9 @@ def window_scenes(path: Path, task: str):
             policy = episode.extras["relabel_original_actions"]
             for i in np.flatnonzero(status == RelabelStatus.RELABELED):
                 env.set_state(episode.states[i])
-                yield text_only_scene(task, env.state_text()), episode.actions[i], policy[i]
+                text = env.state_text()
+                opening = parse_state_text(text).get("Gripper Opening", [np.nan])[0]
+                yield text_only_scene(task, text), episode.actions[i], policy[i], bool(env.holding()), opening
     finally:
         env.close()
 
@@ -143,7 +147,8 @@ def gripper_zone(path: Path, task: str) -> None:
     """The ``--gripper-zone`` tables of the teacher relabeling at ``path`` (the module's docstring)."""
     from olaf.critic.ground import GRASP_XY_CM, at_object
 
-    steps = list(window_scenes(path, task))
+    rows = list(window_scenes(path, task))
+    steps = [row[:3] for row in rows]
     held = np.array([scene.holding for scene, _, _ in steps])
     wanted = np.array([teacher[6] > 0 for _, teacher, _ in steps])
     own = np.array([policy[6] > 0 for _, _, policy in steps])
@@ -174,6 +179,17 @@ def gripper_zone(path: Path, task: str) -> None:
               f"| {agree[~held].mean():.0%} | {(closes & ~wanted).mean():.0%} |")
     print(f"| the policy's own gripper | | {(own == wanted).mean():.0%} | {(own == wanted)[~held].mean():.0%} "
           f"| {(own & ~wanted).mean():.0%} |")
+    print()
+    print("| the text shows holding | the simulator holds | teacher | steps | gripper opening in the text: 10th | 50th "
+          "| 90th |")
+    print("|---|---|---|---|---|---|---|")
+    groups = defaultdict(list)
+    for scene, teacher, _, holds, opening in rows:
+        groups[(scene.holding, holds, "closed" if teacher[6] > 0 else "open")].append(opening)
+    for (text_holds, holds, teacher), openings in sorted(groups.items(), reverse=True):
+        cells = " | ".join(f"{np.percentile(openings, q):.0f}" for q in (10, 50, 90))
+        yes = {True: "yes", False: "no"}
+        print(f"| {yes[text_holds]} | {yes[holds]} | {teacher} | {len(openings)} | {cells} |")
 
 
 def object_turn(scene, period: float) -> int | None:
@@ -188,7 +204,7 @@ def object_turn(scene, period: float) -> int | None:
 def yaw_by_stage(path: Path, task: str) -> None:
     """The ``--yaw-by-stage`` table of the teacher relabeling at ``path`` (the module's docstring)."""
     rows: dict[str, dict[str, list]] = defaultdict(lambda: defaultdict(list))
-    for scene, teacher_action, policy_action in window_scenes(path, task):
+    for scene, teacher_action, policy_action, _, _ in window_scenes(path, task):
         group = rows[f"{scene.stage}{' (holding)' if scene.holding else ''}"]
         teacher, own = float(teacher_action[5]), float(policy_action[5])
         group["teacher"].append(abs(teacher))
