@@ -219,6 +219,7 @@ def test_page_pipeline_relabels_retrains_and_evaluates(can_policy: Path, can_dem
         with h5py.File(tmp_path / "c_learned" / "relabeled.hdf5", "r") as f:  # the rule chosen on development seeds
             settings = decode_attr(f["data"].attrs["olaf_relabel"])
         assert {name: settings[name] for name in CHOSEN_GROUNDED} == dict(CHOSEN_GROUNDED)
+        assert settings["critic"] == "keyword"  # the read-back's critic: what was said back is what was applied
         assert final["videos"], "the retrained policy's rollouts are offered to the page"
         with urllib.request.urlopen(base + "/api/video?name=" + final["videos"][0], timeout=10) as video:
             assert video.headers["Content-Type"] == "video/mp4" and len(video.read()) > 1000

@@ -35,7 +35,7 @@ from urllib.parse import parse_qs, urlparse
 
 import numpy as np
 
-from olaf.critic import DEFAULT_CRITIC
+from olaf.critic import DEFAULT_CRITIC, critic_traits
 from olaf.data.hdf5 import check_output_path
 from olaf.data.interactions import DEFAULT_K, INTERACT_ATTR
 from olaf.data.recording import recording
@@ -130,8 +130,10 @@ class Session:
         self.runner = PolicyRunner(policy)
         self.controls = Controls(hz=config.hz)
         # the relabel the page's pipeline gives: the grounded rule chosen on development seeds, read by
-        # the offline critic; the read-back says its move
-        self.relabel_settings = RelabelConfig(**CHOSEN_GROUNDED)
+        # the read-back's critic, so the move said back is the one applied (the experiment's default where
+        # the read-back is off or its critic writes actions, which the grounded rule does not ground)
+        grounds = config.readback != "none" and not critic_traits(config.readback).writes_actions
+        self.relabel_settings = RelabelConfig(**CHOSEN_GROUNDED, critic=config.readback if grounds else None)
         self.reader = make_reader(config.readback, config.k, CHOSEN_GROUNDED)
         self.user = HumanUser(self.controls, on_step=self._grab, reader=self.reader)
         self.corrections: list[dict] = []  # every read-back of the session, with its episode
