@@ -17,7 +17,7 @@ import pytest
 from olaf.data.hdf5 import decode_attr, iter_episodes
 from olaf.errors import OlafError
 from olaf.relabel import CHOSEN_GROUNDED
-from olaf.serve import ServeConfig, serve
+from olaf.serve import ServeConfig, page_relabel_critic, serve
 
 CHROMIUM, CHROMEDRIVER = shutil.which("chromium"), shutil.which("chromedriver")
 
@@ -140,6 +140,18 @@ def test_browser_teach_session(can_policy: Path, can_demos: Path, tmp_path: Path
     assert (tmp_path / "page.png").stat().st_size > 10_000
     (readback,) = episode.attrs["readbacks"]
     assert readback["used"] and readback["step"] == stop and readback["text"] == list(table["text"])[0]
+
+
+def test_the_pipeline_grounds_the_read_backs_reading() -> None:
+    """What the page says back is what its pipeline applies: the read-back's critic relabels, where it
+    reads an intent; the default where the read-back is off or writes actions; the oracle is refused."""
+    from olaf.interact import make_reader
+
+    for readback in ("embedded", "heads", "keyword"):
+        assert page_relabel_critic(readback) == readback
+    assert page_relabel_critic("none") is None and page_relabel_critic("openai") is None
+    with pytest.raises(OlafError, match="not a person's words"):
+        make_reader("oracle", 15)
 
 
 def test_token_is_required_off_loopback(can_policy: Path, tmp_path: Path) -> None:

@@ -70,14 +70,14 @@ def _first_close(episode) -> np.ndarray:
 
 
 def first_close(env, path: str, task: str) -> None:
+    from olaf.critic.ground import stage_offset
     from olaf.critic.intent import yaw_error
 
     sideways, above, turn = [], [], []
     for _, _, scene in text_scenes(env, path, task, _first_close):
-        key = scene.landmark(scene.stage_target)
-        if key is None:
+        offset = stage_offset(scene)
+        if offset is None:
             continue
-        offset = scene.landmarks[key] - scene.robot_pos
         sideways.append(float(np.linalg.norm(offset[:2])))
         above.append(float(-offset[2]))
         error = yaw_error(scene)

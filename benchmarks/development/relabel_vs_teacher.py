@@ -30,7 +30,8 @@ gripper (:func:`olaf.critic.ground.scene_gripper`). On the same replayed window 
 gripper height above the stage object in the text, where the teacher closes and where it is open
 (percentiles), and how often the scene gripper's command is the teacher's with the zone's height
 (``GRASP_ABOVE_CM``) and its yaw gate (``aligned_deg``: closing at the object only once turned onto
-its angle in the text) set to each of a few values (``ZONES``), on all the steps and on those the
+its angle in the text) set to each of a few values, the rule's grippers ``scene`` and ``aligned``
+named, on all the steps and on those the
 text shows not holding, beside the policy's own gripper; and the steps by whether the text shows
 holding, whether the simulator holds (which the rule never reads) and the teacher's command, with
 the gripper's opening in the text. Chooses nothing: it prints what each zone would give.
@@ -138,15 +139,14 @@ def window_scenes(path: Path, task: str):
         env.close()
 
 
-# the zones --gripper-zone compares: (height above the object, cm; the yaw left to turn onto its angle, degrees,
-# or None: not asked); the first is the rule's gripper "scene"
-ZONES = ((3.0, None), (2.0, None), (1.0, None), (0.5, None), (3.0, 5.0), (3.0, 3.0), (3.0, 2.0), (1.0, 3.0))
-
-
 def gripper_zone(path: Path, task: str) -> None:
     """The ``--gripper-zone`` tables of the teacher relabeling at ``path`` (the module's docstring)."""
-    from olaf.critic.ground import GRASP_XY_CM, at_object
+    from olaf.critic.ground import GRASP_ABOVE_CM, GRASP_ALIGNED_DEG, GRASP_XY_CM, scene_gripper, stage_offset
 
+    # the zones compared: (height above the object, cm; the yaw left to turn onto its angle, degrees, or None)
+    rules = {(GRASP_ABOVE_CM, None): "gripper scene", (GRASP_ABOVE_CM, GRASP_ALIGNED_DEG): "gripper aligned"}
+    zones = sorted({*rules, (2.0, None), (1.0, None), (0.5, None), (GRASP_ABOVE_CM, 5.0), (GRASP_ABOVE_CM, 3.0),
+                    (1.0, 3.0)}, key=lambda z: (z[1] is not None, -z[0], -(z[1] or 0)))
     rows = list(window_scenes(path, task))
     steps = [row[:3] for row in rows]
     held = np.array([scene.holding for scene, _, _ in steps])
@@ -157,11 +157,8 @@ def gripper_zone(path: Path, task: str) -> None:
     print("|---|---|---|---|---|")
     near = defaultdict(list)
     for (scene, _, _), closed in zip(steps, wanted):
-        key = scene.landmark(scene.stage_target)
-        if scene.holding or key is None:
-            continue
-        offset = scene.landmarks[key].astype(np.float64) - scene.robot_pos.astype(np.float64)
-        if float(np.linalg.norm(offset[:2])) < GRASP_XY_CM:
+        offset = stage_offset(scene)
+        if not scene.holding and offset is not None and float(np.linalg.norm(offset[:2])) < GRASP_XY_CM:
             near[bool(closed)].append(-float(offset[2]))
     for label, closed in (("teacher closed", True), ("teacher open", False)):
         heights = near[closed]
@@ -171,10 +168,10 @@ def gripper_zone(path: Path, task: str) -> None:
     print("| zone: height, cm | yaw left, degrees | gripper as the teacher's: all | not holding "
           "| closes, teacher open |")
     print("|---|---|---|---|---|")
-    for above, aligned in ZONES:
-        closes = held | np.array([at_object(scene, above_cm=above, aligned_deg=aligned) for scene, _, _ in steps])
+    for above, aligned in zones:
+        closes = np.array([scene_gripper(scene, above_cm=above, aligned_deg=aligned) > 0 for scene, _, _ in steps])
         agree = closes == wanted
-        rule = " (gripper scene)" if (above, aligned) == ZONES[0] else ""
+        rule = f" ({rules[above, aligned]})" if (above, aligned) in rules else ""
         print(f"| {above:.1f}{rule} | {'-' if aligned is None else f'{aligned:.0f}'} | {agree.mean():.0%} "
               f"| {agree[~held].mean():.0%} | {(closes & ~wanted).mean():.0%} |")
     print(f"| the policy's own gripper | | {(own == wanted).mean():.0%} | {(own == wanted)[~held].mean():.0%} "

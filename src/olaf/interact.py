@@ -187,9 +187,13 @@ def make_reader(critic: str, k: int, grounded: Mapping[str, str] | None = None):
     move of the grounded rule with these settings (None: of the paper's rule)."""
     if critic == "none":
         return None
+    from olaf.critic import critic_traits
     from olaf.critic.readback import Reader
 
-    return Reader(CRITICS.check(critic), k=k, grounded=grounded)
+    if not critic_traits(critic).reads_words:
+        raise OlafError(f"the {critic} critic reads the simulated user's intent, not a person's words: it cannot "
+                        "say back what a person meant (use embedded, keyword or heads, or none)")
+    return Reader(critic, k=k, grounded=grounded)
 
 
 def interact(config: InteractConfig, out: str | Path, overwrite: bool = False, progress: bool = True,

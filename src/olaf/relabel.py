@@ -130,12 +130,15 @@ class RelabelConfig:
                             f"known: {', '.join(GRIPPER_RULES)}")
         if self.yaw not in YAW_RULES:
             raise OlafError(f"unknown setting yaw {self.yaw!r} for the grounded rule; known: {', '.join(YAW_RULES)}")
+        if self.gripper != "keep" and self.rule != "grounded":
+            raise OlafError(f"gripper {self.gripper!r} is a setting of the grounded rule; rule {self.rule!r} keeps "
+                            "the policy's gripper or writes its own")
         if self.yaw != "keep" and self.rule != "grounded":
             raise OlafError(f"yaw {self.yaw!r} is a setting of the grounded rule; rule {self.rule!r} keeps the "
                             "policy's yaw or writes its own")
         if self.rule == "grounded" and self.critic is not None and critic_traits(self.critic).writes_actions:
             raise OlafError(f"the grounded rule grounds a reader's intent; the {self.critic} critic writes actions "
-                            "(use embedded, keyword or oracle)")
+                            "(use embedded, heads, keyword or oracle)")
         if self.window == "stop" and self.mode != "basic":
             raise OlafError("window 'stop' (one action for all K steps) needs mode 'basic' (one query per stop)")
 

@@ -4,8 +4,8 @@ The page shows the live camera view of the rollout and has Start / Stop (button 
 a box for the correction, keyboard teleoperation to intervene (WASD / arrows, R/F, Q/E, G) and
 Release. Every episode goes into the interaction dataset exactly as the simulated user's do
 (same labels, same K, written episode by episode). From the page the person can then relabel
-(the grounded rule chosen on development seeds, embedded critic), retrain on demos + relabeled data,
-and evaluate: success before and after.
+(the grounded rule chosen on development seeds, read by the read-back's critic), retrain on demos +
+relabeled data, and evaluate: success before and after.
 
 Safety: binds 127.0.0.1 by default; on any other address a token is required (``--token`` or
 ``OLAF_SERVE_TOKEN``) on every request. One connection drives the robot at a time: the first to
@@ -119,6 +119,15 @@ class ServeConfig:
                 raise OlafError(f"{name} must be >= 1, got {getattr(self, name)}")
 
 
+def page_relabel_critic(readback: str) -> str | None:
+    """The critic whose reading the page's pipeline grounds: the read-back's, so the move said back
+    is the one applied; None (the default, the embedded critic) where the read-back is off or its
+    critic writes actions, which the grounded rule does not ground (its read-back then says so)."""
+    if readback == "none" or critic_traits(readback).writes_actions:
+        return None
+    return readback
+
+
 class Session:
     """The robot, the person's controls, the dataset, and the optional learning pipeline."""
 
@@ -129,12 +138,8 @@ class Session:
         check_task(info, config.task)
         self.runner = PolicyRunner(policy)
         self.controls = Controls(hz=config.hz)
-        # the relabel the page's pipeline gives: the grounded rule chosen on development seeds, read by
-        # the read-back's critic, so the move said back is the one applied (the experiment's default where
-        # the read-back is off or its critic writes actions, which the grounded rule does not ground)
-        grounds = config.readback != "none" and not critic_traits(config.readback).writes_actions
-        self.relabel_settings = RelabelConfig(**CHOSEN_GROUNDED, critic=config.readback if grounds else None)
         self.reader = make_reader(config.readback, config.k, CHOSEN_GROUNDED)
+        self.relabel_settings = RelabelConfig(**CHOSEN_GROUNDED, critic=page_relabel_critic(config.readback))
         self.user = HumanUser(self.controls, on_step=self._grab, reader=self.reader)
         self.corrections: list[dict] = []  # every read-back of the session, with its episode
         self.saved: list[dict] = []  # every saved episode: index, steps, stops, success
@@ -245,8 +250,8 @@ class Session:
         return state
 
     def run_pipeline(self) -> None:
-        """Relabel (the chosen grounded rule, embedded critic), retrain on demos + relabeled data, evaluate
-        before and after."""
+        """Relabel (the chosen grounded rule, read by :func:`page_relabel_critic`), retrain on demos +
+        relabeled data, evaluate before and after."""
         from olaf.evaluate import evaluate
         from olaf.relabel import relabel
         from olaf.retrain import retrain_config

@@ -10,7 +10,7 @@ import pytest
 
 from olaf.critic.ground import SPEED, YAW_SPEED, grounded_action
 from olaf.critic.intent import Intent
-from olaf.critic.scene import parse_state_text, scene_from_state, text_only_scene
+from olaf.critic.scene import Scene, parse_state_text, scene_from_state, text_only_scene
 from olaf.data.hdf5 import iter_episodes
 from olaf.envs import make_env
 from olaf.relabel import RelabelConfig, relabel
@@ -78,34 +78,31 @@ def test_the_scene_gripper_closes_where_the_text_shows_the_robot_at_the_object()
         grounded_action(Intent("keep", "up"), held, held, ORIGINAL, gripper="teacher")
 
 
-def _square(robot_yaw: float, handle_yaw: float, holding: bool = False):
-    text = (f"Robot Position: [2 -25 95]\nRobot Angles: [0 0 {robot_yaw}]\nHandle Position: [-4 10 83]\n"
-            f"Handle Angles: [0 0 {handle_yaw}]\nNut Position: [-8 10 83]\nPeg Position: [22 10 85]\n"
-            "Gripper Opening: [71]")
-    scene = scene_from_state(parse_state_text(text), {"rod": "peg"}, stage="approach", stage_target="handle",
-                             stage_purpose="get above the nut's handle", holding=holding)
-    return scene
+def _square(robot_yaw: float, handle_yaw: float, holding: bool = False, robot=(2, -25, 95),
+            stage: tuple[str, str, str] = ("approach", "handle", "get above the nut's handle")) -> Scene:
+    text = (f"Robot Position: [{robot[0]} {robot[1]} {robot[2]}]\nRobot Angles: [0 0 {robot_yaw}]\n"
+            f"Handle Position: [-4 10 83]\nHandle Angles: [0 0 {handle_yaw}]\nNut Position: [-8 10 83]\n"
+            "Peg Position: [22 10 85]\nGripper Opening: [71]")
+    return scene_from_state(parse_state_text(text), {"rod": "peg"}, stage=stage[0], stage_target=stage[1],
+                            stage_purpose=stage[2], holding=holding)
 
 
 def test_the_aligned_gripper_closes_at_the_object_once_turned_onto_its_angle() -> None:
-    def at_handle(robot_yaw: float) -> object:  # on the handle sideways, 1 cm above its position
-        text = (f"Robot Position: [-4 10 84]\nRobot Angles: [0 0 {robot_yaw}]\nHandle Position: [-4 10 83]\n"
-                "Handle Angles: [0 0 40]\nNut Position: [-8 10 83]\nPeg Position: [22 10 85]\n"
-                "Gripper Opening: [71]")
-        return scene_from_state(parse_state_text(text), {"rod": "peg"}, stage="grasp", stage_target="handle",
-                                stage_purpose="grab the handle")
-
+    grasp = ("grasp", "handle", "grab the handle")
     for robot_yaw, closes in ((40, True), (42, True), (221, True), (37, False), (10, False), (-135, False)):
-        here = at_handle(robot_yaw)  # 221: one degree off the handle's angle turned a half turn
+        here = _square(robot_yaw, 40, robot=(-4, 10, 84), stage=grasp)  # on the handle, 1 cm above it
         action = grounded_action(Intent("keep", "none"), here, here, ORIGINAL, gripper="aligned")
-        assert action[6] == (1.0 if closes else -1.0), robot_yaw
+        assert action[6] == (1.0 if closes else -1.0), robot_yaw  # 221: one degree off, turned a half turn
         assert grounded_action(Intent("keep", "none"), here, here, ORIGINAL, gripper="scene")[6] == 1.0
-    turning = at_handle(10)
+    turning = _square(10, 40, robot=(-4, 10, 84), stage=grasp)
     assert grounded_action(Intent("close", "none"), turning, turning, ORIGINAL, gripper="aligned")[6] == 1.0  # words
-    held = at_handle(10)
-    held.holding = True  # holding: closed whatever the angle
+    held = _square(10, 40, holding=True, robot=(-4, 10, 84), stage=grasp)  # holding: closed whatever the angle
     assert grounded_action(Intent("keep", "up"), held, held, ORIGINAL, gripper="aligned")[6] == 1.0
-    can = _scene((3, -15, 86))  # Can's text gives no angle: aligned is scene
+    # a stage object the text gives no angle (the peg; the handle has one): aligned is scene
+    at_peg = _square(10, 40, robot=(22, 10, 86), stage=("insert", "peg", "put the nut on the peg"))
+    for gripper in ("scene", "aligned"):
+        assert grounded_action(Intent("keep", "none"), at_peg, at_peg, ORIGINAL, gripper=gripper)[6] == 1.0
+    can = _scene((3, -15, 86))  # Can's text gives no angle at all
     assert grounded_action(Intent("keep", "down"), can, can, ORIGINAL, gripper="aligned")[6] == 1.0
 
 
@@ -156,11 +153,10 @@ def test_the_text_gives_the_turn_the_plan_makes_before_grasping(task: str, name:
     assert turns >= 5  # most resets leave the gripper off the object's angle
 
 
-# ("scene", "object") and ("aligned", "object") on Can run those settings' code paths but never turn or
-# wait to turn (Can's text gives no angle); that the yaw and the aligned gripper read only the scene is by
-# construction (olaf.critic.intent.yaw_error reads only the Scene)
-@pytest.mark.parametrize("gripper,yaw", [("keep", "keep"), ("scene", "keep"), ("scene", "object"),
-                                         ("aligned", "object")])
+# ("scene", "object") on Can runs the yaw setting's code path but never turns (Can's text gives no
+# angle); that the yaw and the aligned gripper read only the scene is by construction
+# (olaf.critic.intent.yaw_error reads only the Scene)
+@pytest.mark.parametrize("gripper,yaw", [("keep", "keep"), ("scene", "keep"), ("scene", "object")])
 def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_path: Path,
                                                     monkeypatch: pytest.MonkeyPatch, gripper: str, yaw: str) -> None:
     """Relabels from scenes rebuilt from each step's state text alone equal the pipeline's, and the
@@ -217,17 +213,19 @@ def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_
 
 def test_the_object_yaw_leaves_a_task_without_angles_in_its_text_as_it_was(can_interactions: Path,
                                                                            tmp_path: Path) -> None:
-    """Can's state text gives no object an angle: the yaw setting relabels its windows exactly as
-    before, so Can's grounded results stand for the rule with the object yaw too."""
+    """Can's state text gives no object an angle: the yaw setting, and the aligned gripper, relabel its
+    windows exactly as before, so Can's grounded results stand for the rule with either too."""
     actions = {}
-    for yaw in ("keep", "object"):
-        out = tmp_path / f"{yaw}.hdf5"
+    for gripper, yaw in (("scene", "keep"), ("scene", "object"), ("aligned", "object")):
+        out = tmp_path / f"{gripper}_{yaw}.hdf5"
         relabel(can_interactions, out, RelabelConfig(critic="oracle", rule="grounded", other="object",
-                                                     gripper="scene", yaw=yaw), progress=False, cache_dir=None)
-        actions[yaw] = {name: e.actions for name, e in iter_episodes(out)}
-    assert actions["keep"].keys() == actions["object"].keys()
-    for name, kept in actions["keep"].items():
-        assert np.array_equal(kept, actions["object"][name]), name
+                                                     gripper=gripper, yaw=yaw), progress=False, cache_dir=None)
+        actions[gripper, yaw] = {name: e.actions for name, e in iter_episodes(out)}
+    kept = actions["scene", "keep"]
+    for other in (actions["scene", "object"], actions["aligned", "object"]):  # nor the aligned gripper
+        assert kept.keys() == other.keys()
+        for name, mine in kept.items():
+            assert np.array_equal(mine, other[name]), name
 
 
 def test_the_grounded_rule_needs_a_reader() -> None:
@@ -240,7 +238,7 @@ def test_the_grounded_rule_needs_a_reader() -> None:
     assert RelabelConfig(critic="oracle", rule="grounded").key() == "oracle_onedim_original_basic_s0.2_grounded"
     scene = RelabelConfig(critic="oracle", rule="grounded", other="object", gripper="scene")
     assert scene.key() == "oracle_onedim_original_basic_s0.2_grounded_otherobject_gripscene"
-    with pytest.raises(OlafError, match="unknown setting gripper 'teacher'.*known: keep, scene"):
+    with pytest.raises(OlafError, match="unknown setting gripper 'teacher'.*known: keep, scene, aligned"):
         RelabelConfig(rule="grounded", gripper="teacher")
     turned = RelabelConfig(critic="oracle", rule="grounded", other="object", gripper="scene", yaw="object")
     assert turned.key() == "oracle_onedim_original_basic_s0.2_grounded_otherobject_gripscene_yawobject"
@@ -248,6 +246,10 @@ def test_the_grounded_rule_needs_a_reader() -> None:
         RelabelConfig(rule="grounded", yaw="teacher")
     with pytest.raises(OlafError, match="yaw 'object' is a setting of the grounded rule; rule 'paper'"):
         RelabelConfig(yaw="object")
+    with pytest.raises(OlafError, match="gripper 'aligned' is a setting of the grounded rule; rule 'teacher'"):
+        RelabelConfig(rule="teacher", gripper="aligned")
+    aligned = RelabelConfig(critic="oracle", rule="grounded", other="object", gripper="aligned", yaw="object")
+    assert aligned.key() == "oracle_onedim_original_basic_s0.2_grounded_otherobject_gripaligned_yawobject"
 
 
 def test_the_teacher_rule_gives_the_reference_experts_actions_on_the_window(can_interactions: Path,

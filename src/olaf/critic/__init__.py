@@ -37,13 +37,14 @@ class CriticTraits:
     takes_options: bool  # backend options (endpoint, model, key variable, ...): only an LLM behind HTTP
     writes_actions: bool  # can answer proposals that ask for a written action, not only a choice
     loads_model: bool  # a one-off model load (seconds) worth doing ahead of time and reporting apart
+    reads_words: bool = True  # reads the correction's words (the oracle reads the simulated user's intent)
 
 
 TRAITS = {
     "embedded": CriticTraits(takes_options=False, writes_actions=False, loads_model=True),
     "heads": CriticTraits(takes_options=False, writes_actions=False, loads_model=True),
     "keyword": CriticTraits(takes_options=False, writes_actions=False, loads_model=False),
-    "oracle": CriticTraits(takes_options=False, writes_actions=False, loads_model=False),
+    "oracle": CriticTraits(takes_options=False, writes_actions=False, loads_model=False, reads_words=False),
     "openai": CriticTraits(takes_options=True, writes_actions=True, loads_model=False),
 }
 

@@ -73,7 +73,9 @@ GRASP_ABOVE_CM = 3.0
 # development seed 97's 15 demos) and 0 / 1 / 3 (Square, seed 94's demo seeds, 80 demos) (demo_speed.py
 # --task, 2026-12-22). On Threading seed 97's window steps the scene gripper agrees with the plan's on 85%
 # with no gate, 87% at 5 degrees, 88% at 3 and 90% at 2 (the policy's own gripper: 82%): the scene
-# gripper closes at the needle while the plan still turns onto it (relabel_vs_teacher.py --gripper-zone)
+# gripper closes at the needle while the plan still turns onto it (relabel_vs_teacher.py --gripper-zone).
+# 2 is that table's best and the demos' median: it holds the gripper open in some states where the demos
+# close (their 90th percentile is 3), and it rests on one development seed (90% against 88% at 3)
 GRASP_ALIGNED_DEG = 2.0
 AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -111,15 +113,20 @@ def _toward(scene: Scene, name: str | None) -> np.ndarray | None:
     return _servo(delta)
 
 
+def stage_offset(scene: Scene) -> np.ndarray | None:
+    """The stage's object's position in the text minus the gripper's, in cm (None: no such object)."""
+    key = scene.landmark(scene.stage_target)
+    if key is None:
+        return None
+    return scene.landmarks[key].astype(np.float64) - scene.robot_pos.astype(np.float64)
+
+
 def at_object(scene: Scene, *, above_cm: float = GRASP_ABOVE_CM, aligned_deg: float | None = None) -> bool:
     """Whether the text shows the gripper where the demos close on the stage's object: within
     ``GRASP_XY_CM`` sideways and ``above_cm`` above it and, with ``aligned_deg``, turned onto its
     angle within that many degrees where the text gives it one (:func:`~olaf.critic.intent.yaw_error`)."""
-    key = scene.landmark(scene.stage_target)
-    if key is None:
-        return False
-    offset = scene.landmarks[key].astype(np.float64) - scene.robot_pos.astype(np.float64)
-    if not (float(np.linalg.norm(offset[:2])) < GRASP_XY_CM and -above_cm <= offset[2] <= 0.5):
+    offset = stage_offset(scene)
+    if offset is None or not (float(np.linalg.norm(offset[:2])) < GRASP_XY_CM and -above_cm <= offset[2] <= 0.5):
         return False
     if aligned_deg is None:
         return True
@@ -127,10 +134,10 @@ def at_object(scene: Scene, *, above_cm: float = GRASP_ABOVE_CM, aligned_deg: fl
     return error is None or abs(error) <= aligned_deg
 
 
-def scene_gripper(scene: Scene, *, aligned_deg: float | None = None) -> float:
+def scene_gripper(scene: Scene, *, above_cm: float = GRASP_ABOVE_CM, aligned_deg: float | None = None) -> float:
     """The gripper the text asks for when the words name none: closed holding or at the object
-    (``aligned_deg``: and turned onto its angle, :func:`at_object`)."""
-    return 1.0 if scene.holding or at_object(scene, aligned_deg=aligned_deg) else -1.0
+    (:func:`at_object`, with its zone's height and yaw gate)."""
+    return 1.0 if scene.holding or at_object(scene, above_cm=above_cm, aligned_deg=aligned_deg) else -1.0
 
 
 def _yaw_profile(error_deg: float) -> float:
