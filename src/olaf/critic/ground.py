@@ -75,7 +75,8 @@ GRASP_ABOVE_CM = 3.0
 # with no gate, 87% at 5 degrees, 88% at 3 and 90% at 2 (the policy's own gripper: 82%): the scene
 # gripper closes at the needle while the plan still turns onto it (relabel_vs_teacher.py --gripper-zone).
 # 2 is that table's best and the demos' median: it holds the gripper open in some states where the demos
-# close (their 90th percentile is 3), and it rests on one development seed (90% against 88% at 3)
+# close (their 90th percentile is 3), and it rests on one development seed (90% against 88% at 3). Trained,
+# it did worse than "scene" on that seed (55% against 68%, one run each; threading_gripper_97): not chosen
 GRASP_ALIGNED_DEG = 2.0
 AXES = {"x": 0, "y": 1, "z": 2}
 
