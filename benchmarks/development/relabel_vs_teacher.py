@@ -31,8 +31,8 @@ gripper height above the stage object in the text, where the teacher closes and 
 (percentiles), and how often the scene gripper's command is the teacher's with the zone's height
 (``GRASP_ABOVE_CM``) and its yaw gate (``aligned_deg``: closing at the object only once turned onto
 its angle in the text) set to each of a few values, the rule's grippers ``scene`` and ``aligned``
-named, on all the steps and on those the
-text shows not holding, beside the policy's own gripper; and the steps by whether the text shows
+named, on all the steps and on those the text shows not holding, beside the policy's own gripper;
+and the steps by whether the text shows
 holding, whether the simulator holds (which the rule never reads) and the teacher's command, with
 the gripper's opening in the text. Chooses nothing: it prints what each zone would give.
 
@@ -141,22 +141,22 @@ def window_scenes(path: Path, task: str):
 
 def gripper_zone(path: Path, task: str) -> None:
     """The ``--gripper-zone`` tables of the teacher relabeling at ``path`` (the module's docstring)."""
-    from olaf.critic.ground import GRASP_ABOVE_CM, GRASP_ALIGNED_DEG, GRASP_XY_CM, scene_gripper, stage_offset
+    from olaf.critic.ground import GRASP_ABOVE_CM, GRASP_XY_CM, GRIPPER_GATES, scene_gripper, stage_offset
 
     # the zones compared: (height above the object, cm; the yaw left to turn onto its angle, degrees, or None)
-    rules = {(GRASP_ABOVE_CM, None): "gripper scene", (GRASP_ABOVE_CM, GRASP_ALIGNED_DEG): "gripper aligned"}
+    rules = {(GRASP_ABOVE_CM, gate): f"gripper {name}" for name, gate in GRIPPER_GATES.items()}
     zones = sorted({*rules, (2.0, None), (1.0, None), (0.5, None), (GRASP_ABOVE_CM, 5.0), (GRASP_ABOVE_CM, 3.0),
                     (1.0, 3.0)}, key=lambda z: (z[1] is not None, -z[0], -(z[1] or 0)))
-    rows = list(window_scenes(path, task))
-    steps = [row[:3] for row in rows]
-    held = np.array([scene.holding for scene, _, _ in steps])
-    wanted = np.array([teacher[6] > 0 for _, teacher, _ in steps])
-    own = np.array([policy[6] > 0 for _, _, policy in steps])
-    print(f"{path.name}: {len(steps)} window steps the teacher relabeled; {held.sum()} the text shows holding")
+    rows = list(window_scenes(path, task))  # (scene, teacher's action, policy's, simulator holds, opening)
+    scenes = [row[0] for row in rows]
+    held = np.array([scene.holding for scene in scenes])
+    wanted = np.array([row[1][6] > 0 for row in rows])
+    own = np.array([row[2][6] > 0 for row in rows])
+    print(f"{path.name}: {len(rows)} window steps the teacher relabeled; {held.sum()} the text shows holding")
     print("| not holding, within the zone's sideways reach | steps | height above the object, cm: 10th | 50th | 90th |")
     print("|---|---|---|---|---|")
     near = defaultdict(list)
-    for (scene, _, _), closed in zip(steps, wanted):
+    for scene, closed in zip(scenes, wanted):
         offset = stage_offset(scene)
         if not scene.holding and offset is not None and float(np.linalg.norm(offset[:2])) < GRASP_XY_CM:
             near[bool(closed)].append(-float(offset[2]))
@@ -169,7 +169,7 @@ def gripper_zone(path: Path, task: str) -> None:
           "| closes, teacher open |")
     print("|---|---|---|---|---|")
     for above, aligned in zones:
-        closes = np.array([scene_gripper(scene, above_cm=above, aligned_deg=aligned) > 0 for scene, _, _ in steps])
+        closes = np.array([scene_gripper(scene, above_cm=above, aligned_deg=aligned) > 0 for scene in scenes])
         agree = closes == wanted
         rule = f" ({rules[above, aligned]})" if (above, aligned) in rules else ""
         print(f"| {above:.1f}{rule} | {'-' if aligned is None else f'{aligned:.0f}'} | {agree.mean():.0%} "
@@ -183,9 +183,9 @@ def gripper_zone(path: Path, task: str) -> None:
     groups = defaultdict(list)
     for scene, teacher, _, holds, opening in rows:
         groups[(scene.holding, holds, "closed" if teacher[6] > 0 else "open")].append(opening)
+    yes = {True: "yes", False: "no"}
     for (text_holds, holds, teacher), openings in sorted(groups.items(), reverse=True):
         cells = " | ".join(f"{np.percentile(openings, q):.0f}" for q in (10, 50, 90))
-        yes = {True: "yes", False: "no"}
         print(f"| {yes[text_holds]} | {yes[holds]} | {teacher} | {len(openings)} | {cells} |")
 
 

@@ -53,7 +53,6 @@ YAW_SPEED = 0.25  # median |yaw action| over the demo steps that turn (the same 
 SLOW_CM = 3.0  # a goal nearer than this: the command shrinks linearly to 0
 DISPLACEMENT_CM = 5.0  # how far a direction asks to go from where the window began, with no object that way
 OTHER_AXES = ("hold", "original", "zero", "object")
-GRIPPER_RULES = ("keep", "scene", "aligned")
 YAW_RULES = ("keep", "object")
 # The demos' yaw action against the yaw error the state text shows (the stage object's angle minus the
 # gripper's, modulo 180 degrees, not holding): median +0.13 at 2-5 degrees, +0.35 at 5-10, +0.74 at 10-20,
@@ -78,6 +77,9 @@ GRASP_ABOVE_CM = 3.0
 # close (their 90th percentile is 3), and it rests on one development seed (90% against 88% at 3). Trained,
 # it did worse than "scene" on that seed (55% against 68%, one run each; threading_gripper_97): not chosen
 GRASP_ALIGNED_DEG = 2.0
+# each gripper rule's yaw gate at the object (None: no gate); "keep" keeps the policy's command
+GRIPPER_GATES = {"scene": None, "aligned": GRASP_ALIGNED_DEG}
+GRIPPER_RULES = ("keep", *GRIPPER_GATES)
 AXES = {"x": 0, "y": 1, "z": 2}
 
 
@@ -161,7 +163,7 @@ def grounded_action(intent: Intent, scene: Scene, anchor: Scene, original: np.nd
     original = np.asarray(original, dtype=np.float64)
     action = original.copy()
     if intent.gripper == "keep" and gripper != "keep":
-        action[6] = scene_gripper(scene, aligned_deg=GRASP_ALIGNED_DEG if gripper == "aligned" else None)
+        action[6] = scene_gripper(scene, aligned_deg=GRIPPER_GATES[gripper])
     else:
         action[6] = gripper_value(intent.gripper, original)
     here, start = scene.robot_pos.astype(np.float64), anchor.robot_pos.astype(np.float64)
