@@ -16,10 +16,13 @@ cell's five runs show a std below the bound only under bound / 2.87, the pool na
 paired differences are the first FOLDER's. ``--write`` writes FOLDER/spread.json:
 ``[{"task", "seed", "method", "recipe", "recipe_name", "policy", "test_rollouts", "test_success": [0-100 per
 run]}]`` (``"recipe"`` names the recipe alone: cells of either policy can be ``"default"``),
-with the shipped default recipe (``olaf.policies.recipe.DEFAULT_RECIPE`` at its
-``DEFAULT_CHECKPOINT``, the task's schedule) called ``"default"``: the weight average's last
-checkpoint since 2026-12-20; the archives made before name the plain recipe with validation choice
-``"plain"``.
+with the shipped default called ``"default"``: the retrained policy's default recipe
+(``olaf.policies.recipe.default_recipe``) at ``DEFAULT_CHECKPOINT``, with the epochs and learning rate
+it gives that policy. That is the weight average's last checkpoint since 2026-12-20 (the task's
+schedule for the mlp; for the transformer since 2026-12-22 twice its epochs at three times its
+preset's learning rate, ``ema-long``); the archives made before 2026-12-20 name the plain recipe with
+validation choice ``"plain"``. A recipe's name shows the epochs and the learning rate where they are
+not the task's and the preset's.
 """
 
 from __future__ import annotations
@@ -33,7 +36,8 @@ import numpy as np
 from olaf.experiments.config import ExperimentConfig
 from olaf.experiments.report import collect_results, open_report
 from olaf.files import write_json
-from olaf.policies.recipe import DEFAULT_CHECKPOINT, DEFAULT_RECIPE
+from olaf.policies import POLICY_CONFIGS
+from olaf.policies.recipe import DEFAULT_CHECKPOINT, default_recipe
 from olaf.retrain import retrain_config
 from olaf.stats import chi2_std_interval, paired_bootstrap, pooled_std, std_interval
 
@@ -52,14 +56,18 @@ def spread_rows(folder: Path) -> list[dict]:
     rows = []
     for task in config.tasks:
         for method in config.methods:
-            recipe = method.recipe or config.retrain.recipe
             select = config.selection(method)  # the checkpoint rule and the schedule are part of a recipe's result
             trained = config.train_config(task, ["demos"], 0, method=method)  # the schedule and policy it ran with
+            recipe = method.recipe or config.retrain.recipe or default_recipe(trained.policy)
             usual = retrain_config(task, ["demos"])  # the task's own schedule
             schedule = (trained.epochs, trained.steps_per_epoch) != (usual.epochs, usual.steps_per_epoch)
             epochs = f", {trained.epochs} epochs" if schedule else ""
+            lr = trained.policy_config().lr
+            if lr != POLICY_CONFIGS.load(trained.policy).preset(trained.preset).lr:
+                epochs += f", Adam {lr:g}"
             name = f"{recipe}{epochs}" if select == "validation" else f"{recipe}{epochs}, {select} checkpoint"
-            default = recipe == DEFAULT_RECIPE and select == DEFAULT_CHECKPOINT and not schedule
+            shipped = retrain_config(task, ["demos"], policy=trained.policy)  # the policy's default, its schedule
+            default = select == DEFAULT_CHECKPOINT and _schedule(trained) == _schedule(shipped)
             for cell in (c for c in results["cells"] if c["task"] == task and c["method"] == method.name):
                 runs = cell.get("train_runs") or []
                 if len(runs) != config.retrain.train_runs:
@@ -70,6 +78,12 @@ def spread_rows(folder: Path) -> list[dict]:
                              "test_rollouts": len(runs[0]["test_outcomes"]),
                              "test_success": [round(100 * r["test_success_rate"], 2) for r in runs]})
     return rows
+
+
+def _schedule(config) -> tuple:
+    """What a recipe fixes of a run: its policy, steps, learning rate and optimizer settings."""
+    return (config.policy, config.preset, config.epochs, config.steps_per_epoch, config.policy_config().lr,
+            config.ema_decay, config.lr_schedule, config.warmup_steps, config.grad_clip)
 
 
 def main() -> None:
@@ -97,8 +111,9 @@ def main() -> None:
               f"| {std:.1f} [{low:.1f}, {high:.1f}] | {values.min():.0f}-{values.max():.0f} | {floor:.1f} "
               f"| {bound:.1f}{' (met)' if std <= bound else ''} | {adds:.1f} |")
     pooled: dict[tuple[str, str], list[dict]] = {}
-    for row in rows:
-        pooled.setdefault((row["policy"], row["recipe_name"]), []).append(row)
+    for row in rows:  # the default's cells pool under one name, however their configs named it
+        name = "default" if row["recipe"] == "default" else row["recipe_name"]
+        pooled.setdefault((row["policy"], name), []).append(row)
     print("\n| policy | recipe | cells | pooled std [95%] | degrees of freedom | pooled floor | mean bound |"
           "\n|---|---|---|---|---|---|---|")
     for (policy, name), cells in pooled.items():

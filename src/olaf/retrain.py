@@ -4,7 +4,9 @@ data, shared by the experiment stages and the page's relabel -> retrain -> evalu
 The policy and schedule are the task's pretraining ones (``PretrainDefaults``, with an experiment's
 own ``pretrain`` replacements), or, with ``like``, the architecture and settings of an existing
 checkpoint (the page retrains the policy the person taught). Anything given explicitly (``policy``
-and ``preset``, ``epochs``, ``steps_per_epoch``) overrides them.
+and ``preset``, ``epochs``, ``steps_per_epoch``) overrides them. The recipe (by default the retrained
+policy's own, :func:`olaf.policies.recipe.default_recipe`) may scale the epochs and the learning rate
+that are not given.
 """
 
 from __future__ import annotations
@@ -14,7 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from olaf.envs import pretrain_defaults
-from olaf.policies.recipe import DEFAULT_RECIPE, recipe_settings
+from olaf.policies import POLICY_CONFIGS
+from olaf.policies.recipe import default_recipe, recipe_scales, recipe_settings, scaled_lr
 from olaf.seeds import EVAL_SEED_BASE
 from olaf.train import TrainConfig
 
@@ -24,11 +27,12 @@ def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Pat
                    eval_n: int = 50, eval_seed: int = EVAL_SEED_BASE, eval_workers: int = 1, scheme: str = "uniform",
                    scheme_options: dict[str, float] | None = None, init: str | Path | None = None,
                    allow_incomplete: bool = False, device: str = "auto",
-                   recipe: str = DEFAULT_RECIPE, pretrain: dict[str, Any] | None = None,
+                   recipe: str | None = None, pretrain: dict[str, Any] | None = None,
                    policy: str | None = None, preset: str | None = None,
                    policy_settings: dict[str, Any] | None = None) -> TrainConfig:
     """The training config for retraining on ``data`` (demos first, then interaction datasets), optimized
-    with the named ``recipe`` (olaf.policies.recipe.RECIPES). ``pretrain`` replaces the task's
+    with the named ``recipe`` (olaf.policies.recipe.RECIPES; None: the retrained policy's default, which may
+    scale the epochs and learning rate that are not given explicitly). ``pretrain`` replaces the task's
     pretraining settings as an experiment's ``pretrain`` does; ``policy`` retrains another architecture
     than the pretrained one (or than ``like``'s), at ``preset``, by default the pretraining's (the
     task's, or ``pretrain``'s); ``preset`` alone keeps the architecture and drops its other settings;
@@ -45,9 +49,14 @@ def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Pat
         policy_name, preset_name, overrides = policy, settings.preset, {}
     if preset is not None:
         preset_name, overrides = preset, {}
+    recipe = recipe or default_recipe(policy_name)
+    scales = recipe_scales(recipe)
+    if scales["lr_scale"] != 1.0 and "lr" not in (policy_settings or {}):
+        lr = overrides.get("lr", POLICY_CONFIGS.load(policy_name).preset(preset_name).lr)
+        overrides = {**overrides, "lr": scaled_lr(lr, scales["lr_scale"])}
     overrides = {**overrides, **(policy_settings or {})}
     return TrainConfig(data=[str(d) for d in data], policy=policy_name, preset=preset_name, policy_overrides=overrides,
-                       seed=seed, epochs=epochs or settings.epochs,
+                       seed=seed, epochs=epochs or settings.epochs * scales["epochs_scale"],
                        steps_per_epoch=steps_per_epoch or settings.steps_per_epoch, eval_every=eval_every,
                        eval_n=eval_n, eval_seed=eval_seed, eval_workers=eval_workers, scheme=scheme,
                        scheme_options=dict(scheme_options or {}), init=None if init is None else str(init),

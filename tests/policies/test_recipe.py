@@ -15,9 +15,12 @@ from olaf.policies.recipe import (
     COSINE_FLOOR,
     DEFAULT_CHECKPOINT,
     DEFAULT_RECIPE,
+    POLICY_RECIPES,
     RECIPES,
     WeightAverage,
+    default_recipe,
     lr_factor,
+    recipe_scales,
     recipe_settings,
 )
 from olaf.retrain import retrain_config
@@ -114,13 +117,39 @@ def test_plain_is_the_recipe_earlier_results_were_trained_with() -> None:
 def test_retraining_defaults_to_the_weight_average_and_pretraining_stays_plain() -> None:
     from olaf.experiments.config import RetrainSpec
 
-    assert DEFAULT_RECIPE == "ema" and RetrainSpec().recipe == "ema"
+    assert DEFAULT_RECIPE == "ema" and default_recipe("mlp-gmm") == "ema"
+    assert RetrainSpec().recipe is None  # the retrained policy's default
     assert retrain_config("can", ["demos.hdf5"]).ema_decay == RECIPES["ema"]["ema_decay"] > 0
     assert TrainConfig(data=["x.hdf5"]).ema_decay == 0.0  # pretraining and `olaf train`
     demo = load_config("demo")
     assert demo.retrain.recipe == DEFAULT_RECIPE and demo.retrain.select == DEFAULT_CHECKPOINT
     table = Path(__file__).parents[2] / "benchmarks/table1/can_long_19-22.json"
     assert load_config(str(table)).retrain.recipe == "plain"
+
+
+def test_the_transformer_retrains_longer_and_faster_where_nothing_names_its_schedule() -> None:
+    """Its default, ema-long, is the schedule can_recipe_transformer_lr_93 ran (40 epochs at Adam 3e-4,
+    named there explicitly), and it scales only what no one names: the old transformer cells that
+    name recipe ema keep the task's 20 epochs at the preset's 1e-4."""
+    from dataclasses import replace
+
+    assert POLICY_RECIPES == {"transformer-gmm": "ema-long"} and recipe_scales("ema") == {"epochs_scale": 1,
+                                                                                         "lr_scale": 1.0}
+    benchmarks = Path(__file__).parents[2] / "benchmarks/development"
+    measured = load_config(str(benchmarks / "can_recipe_transformer_lr_93.json"))
+    old = load_config(str(benchmarks / "can_recipe_transformer_93.json"))
+    cells = {name: config.train_config("can", ["demos.hdf5"], 93, method=config.methods[0])
+             for name, config in (("measured", measured), ("old", old))}
+    # the measured config with nothing named but the policy: its default recipe, epochs and learning rate
+    default = replace(measured, retrain=replace(measured.retrain, recipe=None, epochs=None, settings={}))
+    cells["default"] = default.train_config("can", ["demos.hdf5"], 93, method=replace(measured.methods[0], recipe=None))
+    assert cells["default"] == cells["measured"]  # the same TrainConfig, so the same runs
+    assert (cells["default"].epochs, cells["default"].policy_config().lr) == (40, 3e-4)
+    assert (cells["old"].epochs, cells["old"].policy_config().lr, cells["old"].ema_decay) == (20, 1e-4, 0.999)
+    named = retrain_config("can", ["demos.hdf5"], policy="transformer-gmm", epochs=7, policy_settings={"lr": 5e-4})
+    assert (named.epochs, named.policy_config().lr) == (7, 5e-4)  # named settings are not scaled
+    mlp = retrain_config("can", ["demos.hdf5"])
+    assert (mlp.epochs, mlp.policy_config().lr) == (20, 1e-3)  # the mlp's default is unchanged
 
 
 def test_bad_recipes_are_named() -> None:

@@ -24,7 +24,7 @@ from olaf.envs.base import PretrainDefaults
 from olaf.errors import ConfigError, OlafError
 from olaf.experiments.paper import check_paper_row
 from olaf.policies import POLICY_CONFIGS
-from olaf.policies.recipe import DEFAULT_RECIPE, recipe_settings
+from olaf.policies.recipe import recipe_settings
 from olaf.policies.weighting import check_scheme
 from olaf.relabel import RelabelConfig
 from olaf.seeds import check_pipeline_seed
@@ -108,7 +108,9 @@ class RetrainSpec:
     # each choosing its checkpoint on validation; the cell scores their mean on the shared test rollouts
     train_runs: int = 1
     device: str = "auto"  # where cells train (olaf.policies.device); rollouts stay on CPU workers
-    recipe: str = DEFAULT_RECIPE  # how cells are optimized (olaf.policies.recipe.RECIPES)
+    # how cells are optimized (olaf.policies.recipe.RECIPES); None: the retrained policy's default
+    # (olaf.policies.recipe.default_recipe)
+    recipe: str | None = None
     # the architecture cells retrain (a registered policy) and its preset; None: the pretrained policy's
     # (the task's, or the experiment's `pretrain` replacement), so a study can retrain another
     # architecture on the same pretraining and interactions
@@ -122,7 +124,8 @@ class RetrainSpec:
         if self.init not in INITS:
             raise ConfigError(f"retrain.init must be one of {INITS}, got {self.init!r}")
         try:
-            recipe_settings(self.recipe)
+            if self.recipe is not None:
+                recipe_settings(self.recipe)
         except ConfigError as exc:
             raise ConfigError(f"retrain.recipe: {exc}") from None
         if self.select not in SELECTIONS:

@@ -2,8 +2,11 @@
 and gradient clipping, and the named recipes that fix them.
 
 A recipe is a set of :class:`olaf.train.TrainConfig` settings (``ema_decay``, ``lr_schedule``,
-``warmup_steps``, ``grad_clip``). ``RECIPES`` names them, so an experiment or the page can say which
-one trains a cell. ``DEFAULT_RECIPE`` retrains every cell, ``make demo``'s and the page's;
+``warmup_steps``, ``grad_clip``), and it may scale the schedule it is given (``epochs_scale`` times the
+task's epochs, ``lr_scale`` times the policy's learning rate) where nothing names those. ``RECIPES``
+names them, so an experiment or the page can say which one trains a cell. ``default_recipe`` says
+which retrains a policy where nothing names one (``DEFAULT_RECIPE``, or the policy's own in
+``POLICY_RECIPES``): every cell, ``make demo``'s and the page's;
 ``"plain"`` (Adam at a constant learning rate, no averaging, no clipping) is what every result up
 to 2026-12-19 was retrained with and what pretraining uses, kept so those results still reproduce:
 their configs name it.
@@ -31,7 +34,11 @@ RECIPES: dict[str, dict[str, Any]] = {
     # the stabilizers one at a time (stable lowered the mean by 9-20 points on Can seed 93, 2026-12-19)
     "ema": {"ema_decay": 0.999, "lr_schedule": "constant", "warmup_steps": 0, "grad_clip": 0.0},
     "ema+cosine": {"ema_decay": 0.999, "lr_schedule": "cosine", "warmup_steps": 200, "grad_clip": 0.0},
+    # the weight average over twice the task's steps at three times the policy's learning rate
+    "ema-long": {"ema_decay": 0.999, "lr_schedule": "constant", "warmup_steps": 0, "grad_clip": 0.0,
+                 "epochs_scale": 2, "lr_scale": 3.0},
 }
+SCALES = {"epochs_scale": 1, "lr_scale": 1.0}  # a recipe's scales of the schedule it is given; these: none
 
 
 # what every retraining uses unless a config names another. "ema" since 2026-12-20: at its last checkpoint
@@ -41,13 +48,34 @@ RECIPES: dict[str, dict[str, Any]] = {
 # (benchmarks/RESULTS.md, "How much does the training seed move a cell?")
 DEFAULT_RECIPE = "ema"
 DEFAULT_CHECKPOINT = "last"  # the default recipe's checkpoint: the weight average at the end of the schedule
+# a policy's own default where it is not DEFAULT_RECIPE. The transformer since 2026-12-22: on the same data of Can
+# seed 93 (five training seeds a cell), ema at the task's 20 epochs and the preset's Adam 1e-4 spread 7.4 pooled
+# (BC 8.2, beyond its 6.8 bound) at 29% mean; ema-long (40 epochs at 3e-4) 3.7 at 42%, BC +14.0 [+8.2, +19.8] and
+# OLAF +11.8 [+5.6, +18.2], at twice the steps (benchmarks/RESULTS.md, the transformer sections)
+POLICY_RECIPES: dict[str, str] = {"transformer-gmm": "ema-long"}
+
+
+def default_recipe(policy: str) -> str:
+    """The recipe that retrains ``policy`` where no config names one."""
+    return POLICY_RECIPES.get(policy, DEFAULT_RECIPE)
 
 
 def recipe_settings(name: str) -> dict[str, Any]:
     """The TrainConfig settings of the recipe ``name`` (an unknown name names the known ones)."""
     if name not in RECIPES:
         raise ConfigError(f"unknown training recipe {name!r}; known: {', '.join(RECIPES)}")
-    return dict(RECIPES[name])
+    return {k: v for k, v in RECIPES[name].items() if k not in SCALES}
+
+
+def recipe_scales(name: str) -> dict[str, Any]:
+    """How the recipe ``name`` scales the schedule it is given: ``epochs_scale`` and ``lr_scale``."""
+    recipe_settings(name)
+    return {k: RECIPES[name].get(k, v) for k, v in SCALES.items()}
+
+
+def scaled_lr(lr: float, scale: float) -> float:
+    """``lr`` times ``scale``, to 6 significant digits (3 x 1e-4 is 3e-4, not 3.0000000000000003e-4)."""
+    return float(f"{lr * scale:.6g}")
 
 
 def check_recipe(ema_decay: float, lr_schedule: str, warmup_steps: int, grad_clip: float) -> None:
