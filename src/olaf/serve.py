@@ -96,7 +96,9 @@ class ServeConfig:
     hz: float = 20.0
     seed: int = 0
     overwrite: bool = False
-    epochs: int = 20  # retraining from the page
+    # retraining from the page; None: the task's schedule as the retrained policy's recipe gives it
+    # (olaf.retrain.retrain_config: the transformer's twice the task's epochs)
+    epochs: int | None = None
     eval_n: int = 10
     device: str = "auto"  # where the page's retraining runs
     readback: str = DEFAULT_CRITIC  # the critic that says back what it made of each correction ("none": off)
@@ -115,7 +117,7 @@ class ServeConfig:
         if self.display and not MIN_SIZE <= self.display <= MAX_SIZE:
             raise OlafError(f"display must be 0 (off) or {MIN_SIZE}-{MAX_SIZE}, got {self.display}")
         for name in ("k", "max_stops", "epochs", "eval_n"):
-            if getattr(self, name) < 1:
+            if getattr(self, name) is not None and getattr(self, name) < 1:
                 raise OlafError(f"{name} must be >= 1, got {getattr(self, name)}")
 
 

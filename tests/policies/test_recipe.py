@@ -152,6 +152,24 @@ def test_the_transformer_retrains_longer_and_faster_where_nothing_names_its_sche
     assert (mlp.epochs, mlp.policy_config().lr) == (20, 1e-3)  # the mlp's default is unchanged
 
 
+def test_the_page_retrains_a_taught_transformer_at_its_default_schedule(can_demos: Path, tmp_path: Path) -> None:
+    """The page retrains like the taught checkpoint and names no epochs (ServeConfig.epochs None), so a
+    transformer gets twice the task's epochs at three times its own learning rate, an mlp the task's."""
+    from olaf.serve import ServeConfig
+
+    assert ServeConfig(task="can", policy="p", out="o").epochs is None
+    small = {"context": 2, "embed_dim": 16, "num_layers": 1, "num_heads": 2, "batch_size": 8, "lr": 2e-4}
+    train(TrainConfig(data=[str(can_demos)], policy="transformer-gmm", preset="cpu", policy_overrides=small,
+                      epochs=1, steps_per_epoch=2), tmp_path / "taught", progress=False)
+    page = retrain_config("can", [str(can_demos)], like=tmp_path / "taught")
+    assert (page.policy, page.epochs, page.policy_config().lr, page.ema_decay) == ("transformer-gmm", 40, 6e-4, 0.999)
+    assert page.policy_config().embed_dim == 16  # the taught architecture
+    assert retrain_config("can", [str(can_demos)], like=tmp_path / "taught", epochs=5).epochs == 5
+    train(_config(can_demos, epochs=1, steps_per_epoch=2), tmp_path / "mlp", progress=False)
+    mlp = retrain_config("can", [str(can_demos)], like=tmp_path / "mlp")
+    assert (mlp.epochs, mlp.policy_config().lr) == (20, TINY["lr"])
+
+
 def test_bad_recipes_are_named() -> None:
     with pytest.raises(ConfigError, match="unknown training recipe 'stabel'; known: plain, stable"):
         recipe_settings("stabel")
