@@ -285,7 +285,8 @@ def test_the_page_retrains_the_taught_policys_architecture_unless_told_another(c
     like = retrain_config("can", ["d.hdf5"], like=can_policy)
     assert like.policy == "mlp-gmm" and like.policy_overrides  # the checkpoint's own settings
     other = retrain_config("can", ["d.hdf5"], like=can_policy, policy="transformer-gmm")
-    assert other.policy == "transformer-gmm" and other.policy_overrides == {}  # none of the mlp's settings
+    # none of the mlp's settings: the transformer's preset, at its default recipe's rate (ema-long: 3 x 1e-4)
+    assert other.policy == "transformer-gmm" and other.policy_overrides == {"lr": 3e-4}
     assert retrain_config("can", ["d.hdf5"], like=can_policy, preset="gpu").policy_overrides == {}
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import json
 import re
+from dataclasses import asdict
 from pathlib import Path
 
 import pytest
@@ -206,7 +207,9 @@ def _same_settings(archived: object, current: object, where: str, before_rename:
         out = []
         for key in archived.keys() | current.keys():
             if key not in archived:
-                if current[key] is not None and not (key in ADDED_LATER and current[key] == ADDED_LATER[key]):
+                # a retrain.recipe of None is not inherited: it is the retrained policy's default, not plain
+                unset = current[key] is None and not (key == "recipe" and where.endswith(".retrain"))
+                if not unset and not (key in ADDED_LATER and current[key] == ADDED_LATER[key]):
                     out.append(f"{where}.{key}: not in the archive, {current[key]!r} now")
             elif key not in current:
                 out.append(f"{where}.{key}: {archived[key]!r} in the archive, gone now")
@@ -246,6 +249,22 @@ def test_every_archive_reruns_from_its_config_with_the_same_settings() -> None:
         assert not differ, f"{source.relative_to(ROOT)} no longer reruns {archived.parent.name}: {differ[:4]}"
 
 
+def test_every_benchmark_config_names_the_recipe_each_cell_retrains_with() -> None:
+    """A config left to the policy's default recipe (retrain.recipe and the method's both unset) would
+    rerun differently once that default changes, and its archive would not show it."""
+    from olaf.experiments.config import load_config
+
+    unnamed, checked = [], 0
+    for source in sorted((ROOT / "benchmarks").glob("*/*.json")):
+        if source.name.startswith("_") or "methods" not in json.loads(source.read_text()):
+            continue  # a base, or not an experiment config (a phrasebook, a seed list)
+        config = load_config(str(source))
+        unnamed += [f"{source.relative_to(ROOT)}: {m.name}" for m in config.methods
+                    if (m.recipe or config.retrain.recipe) is None]
+        checked += 1
+    assert checked > 50 and not unnamed, (checked, unnamed)
+
+
 def test_a_changed_setting_or_an_unrenamed_reader_is_caught(tmp_path: Path) -> None:
     archived = RESULTS / "table1" / "can_m50_long_30-33" / "config.json"
     source = ROOT / "benchmarks" / "table1" / "can_m50_long_30-33.json"
@@ -260,6 +279,16 @@ def test_a_changed_setting_or_an_unrenamed_reader_is_caught(tmp_path: Path) -> N
     assert _same_settings(current, dict(current, critic="embedded"), "x", before_rename=True)
     assert not _same_settings(current, dict(current, critic="heads"), "x", before_rename=True)
     assert _same_settings(dict(current, critic="embedded"), dict(current, critic="heads"), "x", before_rename=False)
+    # this archive names no recipe (it ran plain): a source that dropped its "plain" would now get the
+    # policy's default
+    from olaf.experiments.config import load_config
+
+    assert "recipe" not in current["retrain"]
+    now = {k: v for k, v in asdict(load_config(str(source))).items() if k not in WORDS}
+    then = {k: v for k, v in current.items() if k not in WORDS}
+    assert not _same_settings(then, now, "x", before_rename=True)  # it ran before the reader's rename
+    now["retrain"]["recipe"] = None
+    assert _same_settings(then, now, "x", before_rename=True) == ["x.retrain.recipe: not in the archive, None now"]
 
 
 def test_the_learning_rate_probe_pairs_with_its_archive() -> None:

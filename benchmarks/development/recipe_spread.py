@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +38,7 @@ from olaf.experiments.config import ExperimentConfig
 from olaf.experiments.report import collect_results, open_report
 from olaf.files import write_json
 from olaf.policies import POLICY_CONFIGS
-from olaf.policies.recipe import DEFAULT_CHECKPOINT, default_recipe
+from olaf.policies.recipe import DEFAULT_CHECKPOINT
 from olaf.retrain import retrain_config
 from olaf.stats import chi2_std_interval, paired_bootstrap, pooled_std, std_interval
 
@@ -58,7 +59,7 @@ def spread_rows(folder: Path) -> list[dict]:
         for method in config.methods:
             select = config.selection(method)  # the checkpoint rule and the schedule are part of a recipe's result
             trained = config.train_config(task, ["demos"], 0, method=method)  # the schedule and policy it ran with
-            recipe = method.recipe or config.retrain.recipe or default_recipe(trained.policy)
+            recipe = config.recipe_of(task, method)
             usual = retrain_config(task, ["demos"])  # the task's own schedule
             schedule = (trained.epochs, trained.steps_per_epoch) != (usual.epochs, usual.steps_per_epoch)
             epochs = f", {trained.epochs} epochs" if schedule else ""
@@ -66,7 +67,8 @@ def spread_rows(folder: Path) -> list[dict]:
             if lr != POLICY_CONFIGS.load(trained.policy).preset(trained.preset).lr:
                 epochs += f", Adam {lr:g}"
             name = f"{recipe}{epochs}" if select == "validation" else f"{recipe}{epochs}, {select} checkpoint"
-            shipped = retrain_config(task, ["demos"], policy=trained.policy)  # the policy's default, its schedule
+            # the policy's default recipe on the config's pretraining: its schedule
+            shipped = retrain_config(task, ["demos"], policy=trained.policy, pretrain=config.pretrain)
             default = select == DEFAULT_CHECKPOINT and _schedule(trained) == _schedule(shipped)
             for cell in (c for c in results["cells"] if c["task"] == task and c["method"] == method.name):
                 runs = cell.get("train_runs") or []
@@ -82,8 +84,8 @@ def spread_rows(folder: Path) -> list[dict]:
 
 def _schedule(config) -> tuple:
     """What a recipe fixes of a run: its policy, steps, learning rate and optimizer settings."""
-    return (config.policy, config.preset, config.epochs, config.steps_per_epoch, config.policy_config().lr,
-            config.ema_decay, config.lr_schedule, config.warmup_steps, config.grad_clip)
+    return (config.policy, asdict(config.policy_config()), config.epochs, config.steps_per_epoch, config.ema_decay,
+            config.lr_schedule, config.warmup_steps, config.grad_clip)
 
 
 def main() -> None:

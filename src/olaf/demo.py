@@ -56,7 +56,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     config = load_config("demo", {"seeds": [int(s) for s in args.seeds.split(",")]})
     layout = Layout(Path(args.out))
     retrain = config.retrain
-    scored = (f"each retrained policy's last checkpoint ({retrain.recipe} recipe) scored on {retrain.test_n} shared "
+    recipes = ", ".join(sorted({config.recipe_of(task, method) for task in config.tasks for method in config.methods}))
+    scored = (f"each retrained policy's last checkpoint ({recipes} recipe) scored on {retrain.test_n} shared "
               "test rollouts" if retrain.select == "last" else
               f"retraining evaluated every {retrain.eval_every} epochs on {retrain.eval_n} rollouts")
     print(f"olaf demo: {config.description}\n"

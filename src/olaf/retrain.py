@@ -31,8 +31,10 @@ def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Pat
                    policy: str | None = None, preset: str | None = None,
                    policy_settings: dict[str, Any] | None = None) -> TrainConfig:
     """The training config for retraining on ``data`` (demos first, then interaction datasets), optimized
-    with the named ``recipe`` (olaf.policies.recipe.RECIPES; None: the retrained policy's default, which may
-    scale the epochs and learning rate that are not given explicitly). ``pretrain`` replaces the task's
+    with the named ``recipe`` (olaf.policies.recipe.RECIPES; None: the retrained policy's default). A
+    recipe that scales the schedule scales, for a run from scratch, the pretraining's epochs unless
+    ``epochs`` is given and the preset's learning rate unless ``policy_settings`` names ``lr`` (with
+    ``like``, the preset's, not the checkpoint's). ``pretrain`` replaces the task's
     pretraining settings as an experiment's ``pretrain`` does; ``policy`` retrains another architecture
     than the pretrained one (or than ``like``'s), at ``preset``, by default the pretraining's (the
     task's, or ``pretrain``'s); ``preset`` alone keeps the architecture and drops its other settings;
@@ -50,9 +52,12 @@ def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Pat
     if preset is not None:
         preset_name, overrides = preset, {}
     recipe = recipe or default_recipe(policy_name)
-    scales = recipe_scales(recipe)
+    # a recipe's scales apply to a run from scratch, to the pretraining's epochs and the preset's learning
+    # rate (never a checkpoint's: a policy retrained like one retrained so would scale again), not to a
+    # fine-tuning (init) nor to what is named
+    scales = recipe_scales(recipe) if init is None else recipe_scales("plain")
     if scales["lr_scale"] != 1.0 and "lr" not in (policy_settings or {}):
-        lr = overrides.get("lr", POLICY_CONFIGS.load(policy_name).preset(preset_name).lr)
+        lr = POLICY_CONFIGS.load(policy_name).preset(preset_name).lr
         overrides = {**overrides, "lr": scaled_lr(lr, scales["lr_scale"])}
     overrides = {**overrides, **(policy_settings or {})}
     return TrainConfig(data=[str(d) for d in data], policy=policy_name, preset=preset_name, policy_overrides=overrides,

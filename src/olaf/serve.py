@@ -116,9 +116,11 @@ class ServeConfig:
             raise OlafError(f"hz must be >= 0 (0: as fast as it steps), got {self.hz}")
         if self.display and not MIN_SIZE <= self.display <= MAX_SIZE:
             raise OlafError(f"display must be 0 (off) or {MIN_SIZE}-{MAX_SIZE}, got {self.display}")
-        for name in ("k", "max_stops", "epochs", "eval_n"):
-            if getattr(self, name) is not None and getattr(self, name) < 1:
+        for name in ("k", "max_stops", "eval_n"):
+            if getattr(self, name) < 1:
                 raise OlafError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.epochs is not None and self.epochs < 1:
+            raise OlafError(f"epochs must be >= 1 (or left out: the task's schedule), got {self.epochs}")
 
 
 def page_relabel_critic(readback: str) -> str | None:

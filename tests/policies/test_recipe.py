@@ -154,20 +154,35 @@ def test_the_transformer_retrains_longer_and_faster_where_nothing_names_its_sche
 
 def test_the_page_retrains_a_taught_transformer_at_its_default_schedule(can_demos: Path, tmp_path: Path) -> None:
     """The page retrains like the taught checkpoint and names no epochs (ServeConfig.epochs None), so a
-    transformer gets twice the task's epochs at three times its own learning rate, an mlp the task's."""
+    transformer gets twice the task's epochs at three times its preset's learning rate, whatever rate
+    the checkpoint trained at (one retrained so does not scale again); an mlp the task's schedule."""
     from olaf.serve import ServeConfig
 
     assert ServeConfig(task="can", policy="p", out="o").epochs is None
-    small = {"context": 2, "embed_dim": 16, "num_layers": 1, "num_heads": 2, "batch_size": 8, "lr": 2e-4}
+    small = {"context": 2, "embed_dim": 16, "num_layers": 1, "num_heads": 2, "batch_size": 8, "lr": 6e-4}
     train(TrainConfig(data=[str(can_demos)], policy="transformer-gmm", preset="cpu", policy_overrides=small,
                       epochs=1, steps_per_epoch=2), tmp_path / "taught", progress=False)
     page = retrain_config("can", [str(can_demos)], like=tmp_path / "taught")
-    assert (page.policy, page.epochs, page.policy_config().lr, page.ema_decay) == ("transformer-gmm", 40, 6e-4, 0.999)
+    assert (page.policy, page.epochs, page.policy_config().lr, page.ema_decay) == ("transformer-gmm", 40, 3e-4, 0.999)
     assert page.policy_config().embed_dim == 16  # the taught architecture
     assert retrain_config("can", [str(can_demos)], like=tmp_path / "taught", epochs=5).epochs == 5
     train(_config(can_demos, epochs=1, steps_per_epoch=2), tmp_path / "mlp", progress=False)
     mlp = retrain_config("can", [str(can_demos)], like=tmp_path / "mlp")
     assert (mlp.epochs, mlp.policy_config().lr) == (20, TINY["lr"])
+
+
+def test_the_recipe_scales_only_a_run_from_scratch_of_the_policy_it_is_for() -> None:
+    """A transformer pretrained by the config (not named in retrain.policy) gets its default too; a
+    fine-tuning (init) keeps the pretraining's epochs and rate; an mlp named to ema-long is scaled."""
+    config = load_config("tiny", {"pretrain": {"policy": "transformer-gmm", "epochs": 3},
+                                  "retrain": {"recipe": None, "epochs": None}})
+    assert {config.recipe_of("can", m) for m in config.methods} == {"ema-long"}
+    cell = config.train_config("can", ["demos.hdf5"], 0, method=config.methods[0])
+    assert (cell.policy, cell.epochs, cell.policy_config().lr) == ("transformer-gmm", 6, 3e-4)  # the pretraining's x 2
+    tuned = retrain_config("can", ["demos.hdf5"], policy="transformer-gmm", init="pretrained.pt")
+    assert (tuned.epochs, tuned.policy_config().lr, tuned.ema_decay) == (20, 1e-4, 0.999)
+    mlp = retrain_config("can", ["demos.hdf5"], recipe="ema-long")
+    assert (mlp.epochs, mlp.policy_config().lr) == (40, 3e-3)
 
 
 def test_bad_recipes_are_named() -> None:

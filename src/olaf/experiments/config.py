@@ -19,12 +19,12 @@ from olaf.config import strict_from_dict
 from olaf.critic import CRITICS, DEFAULT_CRITIC, TRAITS, critic_traits
 from olaf.critic.proposals import Proposal
 from olaf.data.interactions import DEFAULT_K
-from olaf.envs import TASKS
+from olaf.envs import TASKS, pretrain_defaults
 from olaf.envs.base import PretrainDefaults
 from olaf.errors import ConfigError, OlafError
 from olaf.experiments.paper import check_paper_row
 from olaf.policies import POLICY_CONFIGS
-from olaf.policies.recipe import recipe_settings
+from olaf.policies.recipe import default_recipe, recipe_settings
 from olaf.policies.weighting import check_scheme
 from olaf.relabel import RelabelConfig
 from olaf.seeds import check_pipeline_seed
@@ -54,7 +54,8 @@ class MethodSpec:
     feedback: str = "long"  # the simulated user's feedback kind in the interactions
     intervene: bool = False  # the user takes over after stopping (Table II)
     relabel: RelabelConfig | None = None  # its critic None: the experiment's critic
-    recipe: str | None = None  # how its cells are optimized (olaf.policies.recipe); None: retrain.recipe
+    # how its cells are optimized (olaf.policies.recipe); None: retrain.recipe, else the policy's default
+    recipe: str | None = None
     # how its checkpoint is chosen ("validation" or "last", where retrain.select is one of them); None:
     # retrain.select
     select: str | None = None
@@ -251,6 +252,12 @@ class ExperimentConfig:
         """How ``method``'s checkpoint is chosen: its own ``select``, else ``retrain.select``."""
         return method.select or self.retrain.select
 
+    def recipe_of(self, task: str, method: MethodSpec | None = None) -> str:
+        """The recipe a cell of ``method`` (None: BC's) on ``task`` retrains with: the method's own, else
+        ``retrain.recipe``, else the retrained policy's default (olaf.policies.recipe.default_recipe)."""
+        named = (method.recipe if method is not None else None) or self.retrain.recipe
+        return named or default_recipe(self.retrain.policy or pretrain_defaults(task, **self.pretrain).policy)
+
     def train_config(self, task: str, data: list[str], seed: int, *, method: MethodSpec | None = None,
                      init: str | Path | None = None, eval_workers: int = 1, select: str | None = None) -> TrainConfig:
         """How a cell of ``method`` (None: BC's, the uniform scheme) retrains on ``data`` with the
@@ -269,7 +276,7 @@ class ExperimentConfig:
             eval_seed=VALIDATION_SEED_BASE if select == "validation" else EVAL_SEED_BASE, eval_workers=eval_workers,
             scheme="uniform" if method is None else method.scheme,
             scheme_options=None if method is None else method.scheme_options, init=init, device=retrain.device,
-            recipe=(method.recipe if method is not None else None) or retrain.recipe, pretrain=self.pretrain,
+            recipe=self.recipe_of(task, method), pretrain=self.pretrain,
             policy=retrain.policy, preset=retrain.preset, policy_settings=retrain.settings)
 
     def relabel_settings(self, method: MethodSpec) -> RelabelConfig | None:

@@ -34,7 +34,7 @@ RECIPES: dict[str, dict[str, Any]] = {
     # the stabilizers one at a time (stable lowered the mean by 9-20 points on Can seed 93, 2026-12-19)
     "ema": {"ema_decay": 0.999, "lr_schedule": "constant", "warmup_steps": 0, "grad_clip": 0.0},
     "ema+cosine": {"ema_decay": 0.999, "lr_schedule": "cosine", "warmup_steps": 200, "grad_clip": 0.0},
-    # the weight average over twice the task's steps at three times the policy's learning rate
+    # the weight average over twice the pretraining's epochs at three times the policy preset's learning rate
     "ema-long": {"ema_decay": 0.999, "lr_schedule": "constant", "warmup_steps": 0, "grad_clip": 0.0,
                  "epochs_scale": 2, "lr_scale": 3.0},
 }
@@ -68,13 +68,18 @@ def recipe_settings(name: str) -> dict[str, Any]:
 
 
 def recipe_scales(name: str) -> dict[str, Any]:
-    """How the recipe ``name`` scales the schedule it is given: ``epochs_scale`` and ``lr_scale``."""
+    """How the recipe ``name`` scales the schedule it is given: ``epochs_scale`` (a whole number) and
+    ``lr_scale``."""
     recipe_settings(name)
-    return {k: RECIPES[name].get(k, v) for k, v in SCALES.items()}
+    scales = {k: RECIPES[name].get(k, v) for k, v in SCALES.items()}
+    if not isinstance(scales["epochs_scale"], int) or scales["epochs_scale"] < 1:
+        raise ConfigError(f"recipe {name!r}: epochs_scale must be a whole number >= 1, got {scales['epochs_scale']!r}")
+    return scales
 
 
 def scaled_lr(lr: float, scale: float) -> float:
-    """``lr`` times ``scale``, to 6 significant digits (3 x 1e-4 is 3e-4, not 3.0000000000000003e-4)."""
+    """``lr`` times ``scale``, to 6 significant digits (3 x 1e-4 is 3e-4, not 3.0000000000000003e-4; a
+    learning rate with more digits than that loses them)."""
     return float(f"{lr * scale:.6g}")
 
 
