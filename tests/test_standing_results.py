@@ -159,6 +159,22 @@ def test_every_spread_recomputes_from_its_archive() -> None:
         assert stored and module.spread_rows(folder) == stored, folder
 
 
+def test_every_archived_cell_trained_for_the_epochs_its_config_gives_today() -> None:
+    """Each archived cell's last evaluated epoch is the schedule today's code gives its config (the
+    recipe's scaling included), so a changed default schedule cannot pass as the archived one."""
+    checked = 0
+    for archived in sorted(RESULTS.glob("*/*/config.json")):
+        config, results = _archive(archived.parent.relative_to(ROOT).as_posix())
+        methods = {m.name: m for m in config.methods}
+        for cell in results["cells"]:
+            if not cell.get("curve") or cell["method"] not in methods:
+                continue
+            epochs = config.train_config(cell["task"], ["demos"], 0, method=methods[cell["method"]]).epochs
+            assert max(e for e, _ in cell["curve"]) == epochs, (archived.parent.name, cell["method"])
+            checked += 1
+    assert checked > 100, checked
+
+
 def test_every_checkpoint_score_pairs_with_its_archive() -> None:
     """An archive's checkpoints.json (benchmarks/development/score_checkpoints.py: each training
     run's other checkpoints scored on the cell's test rollouts) holds, for every run, the chosen
