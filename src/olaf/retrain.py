@@ -17,7 +17,7 @@ from typing import Any
 
 from olaf.envs import pretrain_defaults
 from olaf.policies import POLICY_CONFIGS
-from olaf.policies.recipe import default_recipe, recipe_scales, recipe_settings, scaled_lr
+from olaf.policies.recipe import SCALES, default_recipe, recipe_scales, recipe_settings, scaled_lr
 from olaf.seeds import EVAL_SEED_BASE
 from olaf.train import TrainConfig
 
@@ -55,7 +55,7 @@ def retrain_config(task: str, data: list[str], *, seed: int = 0, like: str | Pat
     # a recipe's scales apply to a run from scratch, to the pretraining's epochs and the preset's learning
     # rate (never a checkpoint's: a policy retrained like one retrained so would scale again), not to a
     # fine-tuning (init) nor to what is named
-    scales = recipe_scales(recipe) if init is None else recipe_scales("plain")
+    scales = recipe_scales(recipe) if init is None else dict(SCALES)
     if scales["lr_scale"] != 1.0 and "lr" not in (policy_settings or {}):
         lr = POLICY_CONFIGS.load(policy_name).preset(preset_name).lr
         overrides = {**overrides, "lr": scaled_lr(lr, scales["lr_scale"])}

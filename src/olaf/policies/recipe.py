@@ -3,7 +3,7 @@ and gradient clipping, and the named recipes that fix them.
 
 A recipe is a set of :class:`olaf.train.TrainConfig` settings (``ema_decay``, ``lr_schedule``,
 ``warmup_steps``, ``grad_clip``), and it may scale the schedule it is given (``epochs_scale`` times the
-task's epochs, ``lr_scale`` times the policy's learning rate) where nothing names those. ``RECIPES``
+pretraining's epochs, ``lr_scale`` times the policy preset's learning rate) where nothing names those. ``RECIPES``
 names them, so an experiment or the page can say which one trains a cell. ``default_recipe`` says
 which retrains a policy where nothing names one (``DEFAULT_RECIPE``, or the policy's own in
 ``POLICY_RECIPES``): every cell, ``make demo``'s and the page's;
