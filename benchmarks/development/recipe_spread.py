@@ -62,11 +62,11 @@ def spread_rows(folder: Path) -> list[dict]:
             recipe = config.recipe_of(task, method)
             usual = retrain_config(task, ["demos"])  # the task's own schedule
             schedule = (trained.epochs, trained.steps_per_epoch) != (usual.epochs, usual.steps_per_epoch)
-            epochs = f", {trained.epochs} epochs" if schedule else ""
+            changed = f", {trained.epochs} epochs" if schedule else ""
             lr = trained.policy_config().lr
             if lr != POLICY_CONFIGS.load(trained.policy).preset(trained.preset).lr:
-                epochs += f", Adam {lr:g}"
-            name = f"{recipe}{epochs}" if select == "validation" else f"{recipe}{epochs}, {select} checkpoint"
+                changed += f", Adam {lr:g}"
+            name = f"{recipe}{changed}" if select == "validation" else f"{recipe}{changed}, {select} checkpoint"
             # the policy's default recipe on the config's pretraining: its schedule
             shipped = retrain_config(task, ["demos"], policy=trained.policy, pretrain=config.pretrain)
             default = select == DEFAULT_CHECKPOINT and _schedule(trained) == _schedule(shipped)

@@ -19,7 +19,7 @@ from olaf.config import strict_from_dict
 from olaf.critic import CRITICS, DEFAULT_CRITIC, TRAITS, critic_traits
 from olaf.critic.proposals import Proposal
 from olaf.data.interactions import DEFAULT_K
-from olaf.envs import TASKS, pretrain_defaults
+from olaf.envs import TASKS
 from olaf.envs.base import PretrainDefaults
 from olaf.errors import ConfigError, OlafError
 from olaf.experiments.paper import check_paper_row
@@ -256,7 +256,7 @@ class ExperimentConfig:
         """The recipe a cell of ``method`` (None: BC's) on ``task`` retrains with: the method's own, else
         ``retrain.recipe``, else the retrained policy's default (olaf.policies.recipe.default_recipe)."""
         named = (method.recipe if method is not None else None) or self.retrain.recipe
-        return named or default_recipe(self.retrain.policy or pretrain_defaults(task, **self.pretrain).policy)
+        return named or default_recipe(self.train_config(task, ["demos"], 0, method=method).policy)
 
     def train_config(self, task: str, data: list[str], seed: int, *, method: MethodSpec | None = None,
                      init: str | Path | None = None, eval_workers: int = 1, select: str | None = None) -> TrainConfig:
@@ -276,7 +276,8 @@ class ExperimentConfig:
             eval_seed=VALIDATION_SEED_BASE if select == "validation" else EVAL_SEED_BASE, eval_workers=eval_workers,
             scheme="uniform" if method is None else method.scheme,
             scheme_options=None if method is None else method.scheme_options, init=init, device=retrain.device,
-            recipe=self.recipe_of(task, method), pretrain=self.pretrain,
+            # None: retrain_config resolves the retrained policy's default (recipe_of names it)
+            recipe=(method.recipe if method is not None else None) or retrain.recipe, pretrain=self.pretrain,
             policy=retrain.policy, preset=retrain.preset, policy_settings=retrain.settings)
 
     def relabel_settings(self, method: MethodSpec) -> RelabelConfig | None:
