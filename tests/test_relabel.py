@@ -312,8 +312,9 @@ def test_the_cli_grounded_rule_takes_the_chosen_settings_unless_told(can_interac
     from olaf.relabel import CHOSEN_GROUNDED
 
     # RelabelConfig's own defaults are what every frozen config that names no setting ran with
-    assert (RelabelConfig().rule, RelabelConfig().other, RelabelConfig().gripper, RelabelConfig().yaw) == (
-        "paper", "hold", "keep", "keep")
+    defaults = RelabelConfig()
+    assert (defaults.rule, defaults.other, defaults.gripper, defaults.yaw, defaults.hold) == (
+        "paper", "hold", "keep", "keep", "any")
 
     def olaf(out: str, *args: str) -> dict:
         assert main(["relabel", str(can_interactions), "--out", str(tmp_path / out), "--critic", "oracle",
@@ -323,8 +324,9 @@ def test_the_cli_grounded_rule_takes_the_chosen_settings_unless_told(can_interac
 
     chosen = olaf("g.hdf5", "--rule", "grounded")
     assert {name: chosen[name] for name in CHOSEN_GROUNDED} == dict(CHOSEN_GROUNDED)
-    told = olaf("k.hdf5", "--rule", "grounded", "--yaw", "keep", "--other", "hold")
-    assert (told["yaw"], told["other"], told["gripper"]) == ("keep", "hold", CHOSEN_GROUNDED["gripper"])
+    told = olaf("k.hdf5", "--rule", "grounded", "--yaw", "keep", "--other", "hold", "--hold", "task")
+    assert (told["yaw"], told["other"], told["gripper"], told["hold"]) == (
+        "keep", "hold", CHOSEN_GROUNDED["gripper"], "task")
     paper = olaf("p.hdf5")
     assert (paper["rule"], paper["other"], paper["gripper"], paper["yaw"]) == ("paper", "hold", "keep", "keep")
     capsys.readouterr()

@@ -206,7 +206,7 @@ def test_every_checkpoint_score_pairs_with_its_archive() -> None:
 # settings added to the configs after some archives were made, with the value every run before them had:
 # an archive that does not name one ran with this value, so its source config must still resolve to it
 ADDED_LATER = {"recipe": "plain", "rule": "paper", "reference": "teacher", "other": "hold", "gripper": "keep",
-               "yaw": "keep", "settings": {}}
+               "yaw": "keep", "hold": "any", "settings": {}}
 # the critic called `embedded` before this time was the language model's heads alone, today's `heads`
 # (the parser-first reader took the name at commit 5b6e525): an archive started before it that says
 # `embedded` must be rerun with `heads`, one started after it with `embedded`

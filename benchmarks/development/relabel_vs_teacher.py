@@ -34,7 +34,9 @@ its angle in the text) set to each of a few values, the rule's grippers ``scene`
 named, on all the steps and on those the text shows not holding, beside the policy's own gripper;
 and the steps by whether the text shows
 holding, whether the simulator holds (which the rule never reads) and the teacher's command, with
-the gripper's opening in the text. Chooses nothing: it prints what each zone would give.
+the gripper's opening in the text. Chooses nothing: it prints what each zone would give. With
+``--hold task``, the scenes read holding from the task's own band of openings (the grounded
+rule's ``hold`` setting, :func:`olaf.critic.scene.hold_band`).
 
     .venv/bin/python benchmarks/development/relabel_vs_teacher.py RUN_FOLDER --task threading --seed 97 --gripper-zone
 """
@@ -68,16 +70,18 @@ def main() -> None:
                         help="where the teacher turns, by the stage the state text gives, and what predicts it")
     parser.add_argument("--gripper-zone", action="store_true",
                         help="where the teacher closes, against the scene gripper's zone at a few heights")
+    parser.add_argument("--hold", default="any", choices=("any", "task"),
+                        help="with --gripper-zone or --yaw-by-stage: which openings the text scenes read as holding")
     args = parser.parse_args()
     here = args.folder / args.task / f"seed{args.seed}"
     teachers = sorted(here.glob("*__relabel_*_teacher*.hdf5"))
     if not teachers:
         raise SystemExit(f"{here}: no teacher relabeling")
     if args.yaw_by_stage:
-        yaw_by_stage(teachers[0], args.task)
+        yaw_by_stage(teachers[0], args.task, args.hold)
         return
     if args.gripper_zone:
-        gripper_zone(teachers[0], args.task)
+        gripper_zone(teachers[0], args.task, args.hold)
         return
     teacher = load(teachers[0])
     print("| relabeling | steps | distance before | after | removed | cosine with the teacher's change "
@@ -116,7 +120,7 @@ def main() -> None:
               f"| {np.mean(grip_before):.0%} | {np.mean(grip_after):.0%} | {np.mean(missed):.0%} |")
 
 
-def window_scenes(path: Path, task: str):
+def window_scenes(path: Path, task: str, hold: str = "any"):
     """Each teacher-relabeled window step of the relabeling at ``path``: (its scene rebuilt from the
     state text alone, as the grounded rule sees it; the teacher's action; the policy's action; whether
     the simulator holds the object, which the rule never reads; the gripper's opening in the text)."""
@@ -134,12 +138,12 @@ def window_scenes(path: Path, task: str):
                 env.set_state(episode.states[i])
                 text = env.state_text()
                 opening = parse_state_text(text).get("Gripper Opening", [np.nan])[0]
-                yield text_only_scene(task, text), episode.actions[i], policy[i], bool(env.holding()), opening
+                yield text_only_scene(task, text, hold), episode.actions[i], policy[i], bool(env.holding()), opening
     finally:
         env.close()
 
 
-def gripper_zone(path: Path, task: str) -> None:
+def gripper_zone(path: Path, task: str, hold: str = "any") -> None:
     """The ``--gripper-zone`` tables of the teacher relabeling at ``path`` (the module's docstring)."""
     from olaf.critic.ground import GRASP_ABOVE_CM, GRASP_XY_CM, GRIPPER_GATES, scene_gripper, stage_offset
 
@@ -147,7 +151,7 @@ def gripper_zone(path: Path, task: str) -> None:
     rules = {(GRASP_ABOVE_CM, gate): f"gripper {name}" for name, gate in GRIPPER_GATES.items()}
     zones = sorted({*rules, (2.0, None), (1.0, None), (0.5, None), (GRASP_ABOVE_CM, 5.0), (GRASP_ABOVE_CM, 3.0),
                     (1.0, 3.0)}, key=lambda z: (z[1] is not None, -z[0], -(z[1] or 0)))
-    rows = list(window_scenes(path, task))  # (scene, teacher's action, policy's, simulator holds, opening)
+    rows = list(window_scenes(path, task, hold))  # (scene, teacher's action, policy's, simulator holds, opening)
     scenes = [row[0] for row in rows]
     held = np.array([scene.holding for scene in scenes])
     wanted = np.array([row[1][6] > 0 for row in rows])
@@ -198,10 +202,10 @@ def object_turn(scene, period: float) -> int | None:
     return 1 if wrap_degrees(error, period) >= 0 else -1
 
 
-def yaw_by_stage(path: Path, task: str) -> None:
+def yaw_by_stage(path: Path, task: str, hold: str = "any") -> None:
     """The ``--yaw-by-stage`` table of the teacher relabeling at ``path`` (the module's docstring)."""
     rows: dict[str, dict[str, list]] = defaultdict(lambda: defaultdict(list))
-    for scene, teacher_action, policy_action, _, _ in window_scenes(path, task):
+    for scene, teacher_action, policy_action, _, _ in window_scenes(path, task, hold):
         group = rows[f"{scene.stage}{' (holding)' if scene.holding else ''}"]
         teacher, own = float(teacher_action[5]), float(policy_action[5])
         group["teacher"].append(abs(teacher))

@@ -564,6 +564,7 @@ def build_parser() -> argparse.ArgumentParser:
     from olaf.critic.cache import DEFAULT_CACHE
     from olaf.critic.ground import GRIPPER_RULES, OTHER_AXES, YAW_RULES
     from olaf.critic.proposals import PROPOSALS
+    from olaf.critic.scene import HOLD_RULES
     from olaf.relabel import CHOSEN_GROUNDED, MODES, RULES, WINDOWS, RelabelConfig
 
     relabel_defaults = RelabelConfig()
@@ -608,6 +609,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the grounded rule's yaw where the words name no turn: keep (the policy's) or object "
                         "(toward the stage object's angle in the state text, before holding it; a turn the words "
                         f"ask toward an object follows the same profile) ({chosen}{CHOSEN_GROUNDED['yaw']})")
+    p.add_argument("--hold", choices=HOLD_RULES,
+                   help="which gripper openings in the state text the grounded rule reads as holding the object: "
+                        "any (between shut and half open) or task (the task's band, where its demos hold it) "
+                        f"({chosen}{CHOSEN_GROUNDED['hold']})")
     p.add_argument("--overwrite", action="store_true")
     critic_args(p)
     p.set_defaults(func=_cmd_relabel)

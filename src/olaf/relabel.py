@@ -57,17 +57,19 @@ RULES = ("paper", "grounded", "teacher")
 # The grounded rule's settings chosen on development seeds (benchmarks/RESULTS.md, "Grounded
 # relabeling"): other "object" and gripper "scene" on Can seed 93 (0.62 of the teacher-window ceiling
 # with the embedded reader, 0.68 with the oracle), yaw "object" on Square seed 94 (0.68 against 0.22
-# without; on Can it changes nothing). RelabelConfig's own defaults stay as they were, so frozen
-# configs keep their meaning; `olaf relabel --rule grounded`, the page's pipeline and `make demo` take these.
-CHOSEN_GROUNDED = MappingProxyType({"rule": "grounded", "other": "object", "gripper": "scene", "yaw": "object"})
+# without; on Can it changes nothing), hold "any" (the reading every measured setting ran with; "task" is
+# not chosen on any seed). RelabelConfig's own defaults stay as they were, so frozen configs keep their
+# meaning; `olaf relabel --rule grounded`, the page's pipeline and `make demo` take these.
+CHOSEN_GROUNDED = MappingProxyType({"rule": "grounded", "other": "object", "gripper": "scene", "yaw": "object",
+                                    "hold": "any"})
 # The order a results key names the settings in (olaf.experiments); every field is listed.
 _KEY_ORDER = ("critic", "proposal", "mode", "scale", "feedback", "k", "window", "protocol", "temperature", "rule",
-              "other", "gripper", "yaw", "reference")
+              "other", "gripper", "yaw", "hold", "reference")
 _KEY_ALWAYS = ("critic", "proposal", "mode", "scale")
 _KEY_TOKENS = {"critic": str, "proposal": lambda v: v.replace("+", "_"), "mode": str, "scale": lambda v: f"s{v:g}",
                "feedback": lambda v: "nofb", "k": lambda v: f"k{v}", "window": lambda v: f"win{v}", "protocol": str,
                "temperature": lambda v: f"t{v:g}", "rule": str, "other": lambda v: f"other{v}",
-               "gripper": lambda v: f"grip{v}", "yaw": lambda v: f"yaw{v}",
+               "gripper": lambda v: f"grip{v}", "yaw": lambda v: f"yaw{v}", "hold": lambda v: f"hold{v}",
                "reference": lambda v: f"ref{v}"}
 
 
@@ -104,6 +106,10 @@ class RelabelConfig:
     # stage object's angle in the text before the robot holds it, at the demos' yaw profile, which a turn
     # the words ask toward an object then follows too; olaf.critic.ground.YAW_RULES)
     yaw: str = "keep"
+    # which gripper openings in the text the grounded rule reads as holding the object: "any" (between
+    # shut on nothing and half open) or "task" (the task's own band, where its demos hold it;
+    # olaf.critic.scene.HOLD_RULES)
+    hold: str = "any"
 
     def __post_init__(self) -> None:
         if self.critic is not None:
@@ -121,6 +127,7 @@ class RelabelConfig:
         if self.rule not in RULES:
             raise OlafError(f"unknown relabel rule {self.rule!r}; known: {', '.join(RULES)}")
         from olaf.critic.ground import GRIPPER_RULES, OTHER_AXES, YAW_RULES
+        from olaf.critic.scene import HOLD_RULES
 
         if self.other not in OTHER_AXES:
             raise OlafError(f"unknown setting other {self.other!r} for the grounded rule; "
@@ -130,6 +137,10 @@ class RelabelConfig:
                             f"known: {', '.join(GRIPPER_RULES)}")
         if self.yaw not in YAW_RULES:
             raise OlafError(f"unknown setting yaw {self.yaw!r} for the grounded rule; known: {', '.join(YAW_RULES)}")
+        if self.hold not in HOLD_RULES:
+            raise OlafError(f"unknown setting hold {self.hold!r} for the grounded rule; known: {', '.join(HOLD_RULES)}")
+        if self.hold != "any" and self.rule != "grounded":
+            raise OlafError(f"hold {self.hold!r} is a setting of the grounded rule; rule {self.rule!r} reads no scene")
         if self.gripper != "keep" and self.rule != "grounded":
             raise OlafError(f"gripper {self.gripper!r} is a setting of the grounded rule; rule {self.rule!r} keeps "
                             "the policy's gripper or writes its own")
@@ -231,7 +242,8 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
                 _log(audit, name, j, i, query, decisions[i], flags)
         ruled = teacher  # a full action per step, where the rule gives one
         if config.rule == "grounded" and steps:
-            decisions, ruled = _grounded(env, episode, steps, decisions, config.other, config.gripper, config.yaw)
+            decisions, ruled = _grounded(env, episode, steps, decisions, config.other, config.gripper, config.yaw,
+                                         config.hold)
         failed = [i for i in steps if not decisions[i].ok]
         for i in steps:
             d = decisions[i]
@@ -279,8 +291,8 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
 
 
 def _grounded(env: TaskEnv, episode: Episode, steps: list[int], decisions: dict[int, Decision],
-              other: str, gripper: str = "keep",
-              yaw: str = "keep") -> tuple[dict[int, Decision], dict[int, np.ndarray]]:
+              other: str, gripper: str = "keep", yaw: str = "keep",
+              hold: str = "any") -> tuple[dict[int, Decision], dict[int, np.ndarray]]:
     """The window's decisions (a step the rule cannot ground becomes a failed one) and each grounded
     step's action: the reader's intent grounded in the step's scene rebuilt from its state text alone."""
     from olaf.critic.ground import grounded_action
@@ -290,7 +302,7 @@ def _grounded(env: TaskEnv, episode: Episode, steps: list[int], decisions: dict[
     scenes = {}
     for i in steps:
         env.set_state(episode.states[i])
-        scenes[i] = text_only_scene(env.name, env.state_text())
+        scenes[i] = text_only_scene(env.name, env.state_text(), hold)
     anchor, end = scenes[steps[0]], scenes[steps[-1]]
     out, actions = dict(decisions), {}
     for i in steps:

@@ -156,9 +156,11 @@ def test_the_text_gives_the_turn_the_plan_makes_before_grasping(task: str, name:
 # ("scene", "object") on Can runs the yaw setting's code path but never turns (Can's text gives no
 # angle); that the yaw and the aligned gripper read only the scene is by construction
 # (olaf.critic.intent.yaw_error reads only the Scene)
-@pytest.mark.parametrize("gripper,yaw", [("keep", "keep"), ("scene", "keep"), ("scene", "object")])
+@pytest.mark.parametrize("gripper,yaw,hold", [("keep", "keep", "any"), ("scene", "keep", "any"),
+                                              ("scene", "object", "any"), ("scene", "object", "task")])
 def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_path: Path,
-                                                    monkeypatch: pytest.MonkeyPatch, gripper: str, yaw: str) -> None:
+                                                    monkeypatch: pytest.MonkeyPatch, gripper: str, yaw: str,
+                                                    hold: str) -> None:
     """Relabels from scenes rebuilt from each step's state text alone equal the pipeline's, and the
     pipeline's grounding step never asks the simulator for its stage or a reference expert."""
     import json
@@ -179,7 +181,7 @@ def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_
     monkeypatch.setattr(relabel_module, "_grounded", guarded)
     out = tmp_path / "grounded.hdf5"
     summary = relabel(can_interactions, out, RelabelConfig(critic="oracle", rule="grounded", gripper=gripper,
-                                                           yaw=yaw), progress=False, cache_dir=None)
+                                                           yaw=yaw, hold=hold), progress=False, cache_dir=None)
     monkeypatch.undo()
     assert summary.stops >= 1 and summary.relabeled_steps > 0
     env = make_env("can")
@@ -199,9 +201,11 @@ def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_
                 for i in window:
                     env.set_state(episode.states[i])
                     texts[i] = env.state_text()
-                anchor, end = text_only_scene("can", texts[window[0]]), text_only_scene("can", texts[window[-1]])
+                anchor = text_only_scene("can", texts[window[0]], hold)
+                end = text_only_scene("can", texts[window[-1]], hold)
                 for i in window:
-                    again = grounded_action(Intent(**json.loads(intent)), text_only_scene("can", texts[i]), anchor,
+                    scene = text_only_scene("can", texts[i], hold)
+                    again = grounded_action(Intent(**json.loads(intent)), scene, anchor,
                                             episode.extras["relabel_original_actions"][i], end=end,
                                             gripper=gripper, yaw=yaw)
                     assert np.allclose(again, episode.actions[i])
@@ -250,6 +254,13 @@ def test_the_grounded_rule_needs_a_reader() -> None:
         RelabelConfig(rule="teacher", gripper="aligned")
     aligned = RelabelConfig(critic="oracle", rule="grounded", other="object", gripper="aligned", yaw="object")
     assert aligned.key() == "oracle_onedim_original_basic_s0.2_grounded_otherobject_gripaligned_yawobject"
+    banded = RelabelConfig(critic="oracle", rule="grounded", other="object", gripper="scene", yaw="object",
+                           hold="task")
+    assert banded.key() == "oracle_onedim_original_basic_s0.2_grounded_otherobject_gripscene_yawobject_holdtask"
+    with pytest.raises(OlafError, match="unknown setting hold 'tight'.*known: any, task"):
+        RelabelConfig(rule="grounded", hold="tight")
+    with pytest.raises(OlafError, match="hold 'task' is a setting of the grounded rule; rule 'paper'"):
+        RelabelConfig(hold="task")
 
 
 def test_the_teacher_rule_gives_the_reference_experts_actions_on_the_window(can_interactions: Path,

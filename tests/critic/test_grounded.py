@@ -118,6 +118,59 @@ def test_text_only_scene_guesses_the_stage_from_the_numbers() -> None:
     assert not text_only_scene("can", _state((3, -15, 85), 2)).holding  # shut on nothing
 
 
+def test_the_task_hold_band_reads_a_half_shut_gripper_at_the_object_as_not_holding() -> None:
+    from olaf.critic.scene import HOLD_OPENING, text_only_scene
+    from olaf.envs import TASKS
+    from olaf.errors import OlafError
+
+    low, high = TASKS.load("can").hold_opening
+    assert HOLD_OPENING[0] < low < high <= HOLD_OPENING[1]  # narrower than "any" on Can's side of shut
+    between = (HOLD_OPENING[0] + low) // 2  # shut further than the demos ever hold the can
+    at_can = _state((3, -15, 85), between)
+    assert text_only_scene("can", at_can).holding and not text_only_scene("can", at_can, "task").holding
+    assert text_only_scene("can", at_can, "task").stage == "grasp"  # so the rule heads for the can again
+    held = _state((3, -15, 85), (low + high) // 2)
+    assert text_only_scene("can", held).holding and text_only_scene("can", held, "task").holding
+    with pytest.raises(OlafError, match="unknown setting hold 'tight'"):
+        text_only_scene("can", held, "tight")
+
+
+def test_a_task_without_a_measured_hold_band_says_how_to_measure_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    from olaf.critic.scene import text_only_scene
+    from olaf.envs import TASKS
+    from olaf.errors import OlafError
+
+    monkeypatch.setattr(TASKS.load("can"), "hold_opening", None)
+    with pytest.raises(OlafError, match="task 'can' has no hold_opening.*demo_speed.py"):
+        text_only_scene("can", _state((3, -15, 85), 40), "task")
+
+
+@pytest.mark.parametrize("task", ["can", "square", "threading", "coffee"])
+def test_each_task_hold_band_holds_where_its_scripted_demo_holds(task: str) -> None:
+    """The band each task ships (TaskEnv.hold_opening) holds the gripper's opening on the steps a
+    scripted demo, one not among the demos it was measured on, holds the object, and leaves out
+    the gripper opened wide."""
+    from olaf.collect import run_expert_episode
+    from olaf.envs import make_env, make_expert
+
+    env = make_env(task)
+    try:
+        low, high = env.hold_opening
+        episode = run_expert_episode(env, make_expert(env, seed=1), seed=4321)
+        held, openings = [], []
+        for state in episode.states:
+            env.set_state(state)
+            openings.append(parse_state_text(env.state_text())["Gripper Opening"][0])
+            if env.holding():
+                held.append(openings[-1])
+    finally:
+        env.close()
+    assert len(held) >= 10, task
+    inside = np.mean([low < opening < high for opening in held])
+    assert inside >= 0.9, (task, low, high, sorted(held))
+    assert not low < max(openings) < high  # the gripper opened wide
+
+
 def test_no_feedback_reads_only_the_text_not_the_simulator_stage() -> None:
     critic = GroundedCritic(KeywordReader(), Proposal())
     # The query's scene claims the robot holds the can in the lifting stage (the simulator's word);

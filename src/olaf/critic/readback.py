@@ -96,8 +96,8 @@ class Reader:
     """Reads corrections with a critic at the robot's current state (call from the thread that owns
     the environment). The critic is built on first use, or ahead of time by :meth:`warm` (the
     embedded model takes seconds to load). ``grounded``: the grounded rule's settings (``other``,
-    ``gripper``, ``yaw``, as olaf.relabel.RelabelConfig names them) where the episodes will be
-    relabeled by that rule, so the read-back says its move; None: the paper's rule."""
+    ``gripper``, ``yaw`` and optionally ``hold``, as olaf.relabel.RelabelConfig names them) where the
+    episodes will be relabeled by that rule, so the read-back says its move; None: the paper's rule."""
 
     def __init__(self, critic: str = DEFAULT_CRITIC, k: int = DEFAULT_K, scale: float | None = None,
                  grounded: Mapping[str, str] | None = None) -> None:
@@ -144,6 +144,7 @@ class Reader:
         from olaf.critic.ground import grounded_action
         from olaf.critic.intent import Intent
 
-        scene = text_only_scene(env.name, query.state_text)  # the stop is the window's first and last step here
+        # the stop is the window's first and last step here
+        scene = text_only_scene(env.name, query.state_text, self.grounded.get("hold", "any"))
         return grounded_action(Intent(**decision.audit["intent"]), scene, scene, query.original,
                                self.grounded["other"], scene, self.grounded["gripper"], self.grounded["yaw"])

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from olaf.envs.base import TaskEnv
+from olaf.errors import OlafError
 
 
 @dataclass
@@ -89,23 +90,40 @@ def scene_of(env: TaskEnv) -> Scene:
 
 
 # What the text-only scene reads as "holding": the gripper's opening (x1000, as the textualized
-# state prints it) between fully shut on nothing and half open, with the gripper at the object.
+# state prints it) between fully shut on nothing and half open, with the gripper at the object
+# (hold "any"); or within the task's own band, where its demos hold the object (hold "task",
+# olaf.envs.base.TaskEnv.hold_opening).
 HOLD_OPENING = (10, 55)
+HOLD_RULES = ("any", "task")
 HOLD_CM = 6.0
 HOVER_CM = 8.0  # "get above" an object: this far above it
 
 
-def text_only_scene(task: str, state_text: str) -> Scene:
+def hold_band(cls: type[TaskEnv], hold: str) -> tuple[int, int]:
+    """The openings that read as holding for the task class ``cls`` under ``hold``."""
+    if hold not in HOLD_RULES:
+        raise OlafError(f"unknown setting hold {hold!r}; known: {', '.join(HOLD_RULES)}")
+    if hold == "any":
+        return HOLD_OPENING
+    if cls.hold_opening is None:
+        raise OlafError(f"task {cls.name!r} has no hold_opening, which hold 'task' reads: measure it on the "
+                        "task's demos (benchmarks/development/demo_speed.py DEMOS --task NAME)")
+    return cls.hold_opening
+
+
+def text_only_scene(task: str, state_text: str, hold: str = "any") -> Scene:
     """The scene from the textualized state alone, as a critic with no correction and no simulator
     would see it: positions and angles, the gripper's opening, and the task's description (its
     stages and what each is for, as the prompt's task paragraph gives them). The stage and whether
     the robot holds the object are *guessed* from those numbers, not read from the simulator: not
     holding -> the first stage (get to the object), or the grasping stage once over it within a hover
     height; holding and below the goal's hover height -> the
-    lifting stage; holding otherwise -> the stage that carries it to the goal."""
+    lifting stage; holding otherwise -> the stage that carries it to the goal. ``hold``: which
+    openings read as holding (``HOLD_RULES``)."""
     from olaf.envs import TASKS
 
     cls = TASKS.load(task)
+    band = hold_band(cls, hold)
     state = parse_state_text(state_text)
     scene = scene_from_state(state, cls.landmark_aliases)
     grasp_name, _ = cls.stage_goals[cls.stages[0]]
@@ -113,7 +131,7 @@ def text_only_scene(task: str, state_text: str) -> Scene:
     grasp, goal = scene.landmark(grasp_name), scene.landmark(goal_name)
     opening = state.get("Gripper Opening", [None])[0]
     near = grasp is not None and float(np.linalg.norm(scene.landmarks[grasp] - scene.robot_pos)) < HOLD_CM
-    scene.holding = bool(near and opening is not None and HOLD_OPENING[0] < opening < HOLD_OPENING[1])
+    scene.holding = bool(near and opening is not None and band[0] < opening < band[1])
     stage = cls.stages[0]
     if grasp is not None and not scene.holding:
         offset = scene.landmarks[grasp] - scene.robot_pos

@@ -104,6 +104,11 @@ class TaskEnv(ABC):
     landmark_aliases: ClassVar[dict[str, str]] = {}
     # stage -> (what the gripper should head for, the purpose in words), for corrections
     stage_goals: ClassVar[dict[str, tuple[str, str]]]
+    # The gripper's opening in the state text (x1000) that reads as holding the task's object, open
+    # interval: where its scripted demos hold it, 1st to 99th percentile widened by 3 on each side
+    # (benchmarks/development/demo_speed.py --task on 20 demos, `olaf collect-demos --n 20 --seed 98000
+    # --noise 0.2 --jitter 0.005`, 2026-12-22). The grounded rule's ``hold: task`` reads it; None: not measured.
+    hold_opening: ClassVar[tuple[int, int] | None] = None
 
     def __init__(self, config: EnvConfig | None = None) -> None:
         self.config = config or EnvConfig(task=self.name)

@@ -28,6 +28,7 @@ class PickPlaceCan(TaskEnv):
                  "hovers beside it, drifts sideways or comes down off-centre (ended in approach or "
                  "grasp); a few lose the can while lifting it.",
     )
+    hold_opening = (28, 55)
     stage_goals = {
         "approach": ("can", "get above the can"),
         "grasp": ("can", "grab the can"),

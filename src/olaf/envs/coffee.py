@@ -61,6 +61,7 @@ class Coffee(TaskEnv):
         failures="60% success (30 rollouts, seed 0). Most failures bring the pod to the machine but "
                  "miss the holder or drop it beside it (ended in insert); a few leave the lid open.",
     )
+    hold_opening = (27, 44)
     stage_goals = {
         "approach": ("pod", "get above the pod"),
         "grasp": ("pod", "grab the pod"),

@@ -28,6 +28,7 @@ class NutAssemblySquare(TaskEnv):
         failures="33% success (30 rollouts, seed 0). Failures: never gets a grip on the handle "
                  "(approach), loses the nut while lifting it, or hovers over the peg misaligned (align).",
     )
+    hold_opening = (27, 38)
     stage_goals = {
         "approach": ("handle", "get above the nut's handle"),
         "grasp": ("handle", "grab the handle"),

@@ -46,6 +46,7 @@ class Threading(TaskEnv):
                  "never line it up (ended in align: too high or low, or pointing past the ring); some "
                  "miss the handle.",
     )
+    hold_opening = (19, 33)
     stage_goals = {
         "approach": ("handle", "get above the needle's handle"),
         "grasp": ("handle", "grab the handle"),
