@@ -341,6 +341,13 @@ def test_rerun_skips_finished_jobs_and_refuses_another_config(tiny_run: tuple[Pa
     assert len(runs) >= 2 and again["runs"] == len(runs)  # wall time adds up over resumed runs
     assert abs(again["wall_seconds"] - sum(r["seconds"] for r in runs)) < 1e-6
     assert f"over {len(runs)} run(s)" in (out / "results.md").read_text()
+    machine = runs[-1]["machine"]  # where each run ran, so a rerun elsewhere that disagrees can be told apart
+    import torch
+
+    assert machine["torch_cpu_capability"] == torch.backends.cpu.get_cpu_capability()
+    assert machine["packages"]["torch"] == torch.__version__ and machine["cores"] == os.cpu_count()
+    assert machine["olaf"] is None or len(machine["olaf"]["commit"]) == 40
+    assert f"Ran on: {machine['cpu']} ({machine['torch_cpu_capability']}" in (out / "results.md").read_text()
     with pytest.raises(OlafError, match="different experiment.*interactions"):
         run_experiment(load_config("tiny", {"interactions": 4}), out, progress=False)
     # a folder written before a config key existed (here: reasons) resumes; the key at its default

@@ -297,9 +297,30 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
     if results.get("copied_seconds"):
         lines[-1] += (" Copied in from other folders, not run here: "
                       + ", ".join(f"{k} {v / 60:.1f} min" for k, v in results["copied_seconds"].items()) + ".")
+    if results.get("machines"):
+        lines += ["", "Ran on: " + "; ".join(results["machines"]) + " (the same config gives other data on another "
+                  "kind of machine)."]
     if results["missing"]:
         lines += ["", f"Unfinished: {len(results['missing'])} job(s) (rerun the same command to finish them)."]
     return "\n".join(lines) + "\n"
+
+
+def machines(runs: list[dict[str, Any]]) -> list[str]:
+    """Each distinct machine and olaf commit the runs of a folder recorded (runs from before the
+    record was kept give none), in words."""
+    out = []
+    for run in runs:
+        m = run.get("machine")
+        if not m:
+            continue
+        source = m.get("olaf") or {}
+        commit = (source.get("commit", "")[:7] + (" with modified src" if source.get("src_modified") else "")
+                  if source else "no git checkout")
+        text = (f"{m['cpu']} ({m['torch_cpu_capability']}, {m['cores']} cores), torch {m['packages'].get('torch')}, "
+                f"mujoco {m['packages'].get('mujoco')}, olaf {commit}")
+        if text not in out:
+            out.append(text)
+    return out
 
 
 def paper_lines(config: ExperimentConfig, results: dict[str, Any]) -> list[str]:
@@ -455,6 +476,7 @@ def write_report(config: ExperimentConfig, layout: Layout) -> dict[str, Any]:
     results["wall_seconds"] = sum(float(r.get("seconds", 0.0)) for r in runs)  # over every (resumed) run
     results["killed_runs"] = sum("started_at" in r and "seconds" not in r for r in runs)
     results["runs"] = len(runs)
+    results["machines"] = machines(runs)
     results["plots"] = [str(p) for p in plot_curves(config, results, layout)]
     write_json(layout.results_json, results)
     with atomic_write(layout.results_md) as tmp:

@@ -21,6 +21,7 @@ from olaf.experiments.config import ExperimentConfig, MethodSpec
 from olaf.experiments.executors import make_executor
 from olaf.experiments.layout import Layout
 from olaf.experiments.plan import plan
+from olaf.experiments.provenance import machine
 from olaf.experiments.report import write_report
 from olaf.experiments.stages import run_stage
 from olaf.files import write_json
@@ -71,7 +72,7 @@ def run_experiment(config: ExperimentConfig, out: str | Path, executor: str = "l
     save_config(config, layout)
     start = time.time()
     entry = {"started": time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(start)), "started_at": start,
-             "executor": executor, "workers": workers}
+             "executor": executor, "workers": workers, "machine": machine()}
     jobs = plan(config)
     earlier = layout.read_runs()
     write_json(layout.runs, [*earlier, entry])  # recorded now, so a run killed before its end still counts
