@@ -19,6 +19,7 @@ from pathlib import Path
 
 import pytest
 
+from olaf.experiments.config import ADDED_LATER as CONFIG_ADDED_LATER
 from olaf.experiments.paper import paper_value
 from olaf.experiments.report import collect_results, open_report, paired_cells
 
@@ -203,10 +204,10 @@ def test_every_checkpoint_score_pairs_with_its_archive() -> None:
         assert checked, f"{path}: no method of the archive has checkpoint scores"
 
 
-# settings added to the configs after some archives were made, with the value every run before them had:
-# an archive that does not name one ran with this value, so its source config must still resolve to it
-ADDED_LATER = {"recipe": "plain", "rule": "paper", "reference": "teacher", "other": "hold", "gripper": "keep",
-               "yaw": "keep", "hold": "any", "settings": {}}
+# settings added to the configs after some archives were made, with the value every run before them had
+# (olaf.experiments.config.ADDED_LATER, by name wherever it sits): an archive that does not name one ran
+# with this value, so its source config must still resolve to it
+ADDED_LATER = {key: value for group in CONFIG_ADDED_LATER.values() for key, value in group.items()}
 # the critic called `embedded` before this time was the language model's heads alone, today's `heads`
 # (the parser-first reader took the name at commit 5b6e525): an archive started before it that says
 # `embedded` must be rerun with `heads`, one started after it with `embedded`
@@ -305,6 +306,16 @@ def test_a_changed_setting_or_an_unrenamed_reader_is_caught(tmp_path: Path) -> N
     assert not _same_settings(then, now, "x", before_rename=True)  # it ran before the reader's rename
     now["retrain"]["recipe"] = None
     assert _same_settings(then, now, "x", before_rename=True) == ["x.retrain.recipe: not in the archive, None now"]
+
+
+def test_an_archive_from_before_a_setting_reads_as_it_ran() -> None:
+    """An archive whose config.json names no recipe ran the plain recipe (the only one then): it is
+    reported as plain, not as today's default."""
+    folder = RESULTS / "table1" / "can_m50_long_30-33"
+    assert "recipe" not in json.loads((folder / "config.json").read_text())["retrain"]
+    config, _ = open_report(folder)
+    assert config.retrain.recipe == "plain"
+    assert {config.recipe_of("can", method) for method in config.methods} == {"plain"}
 
 
 def test_the_learning_rate_probe_pairs_with_its_archive() -> None:

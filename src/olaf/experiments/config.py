@@ -296,6 +296,31 @@ class ExperimentConfig:
         return asdict(self)
 
 
+# Settings added to experiment configs after some folders had run, with the value every run before them
+# had: a folder's saved config.json that does not name one ran with it. A retrain.recipe left out there
+# is "plain", the only recipe then, not today's default (the retrained policy's, olaf.policies.recipe).
+ADDED_LATER: dict[str, dict[str, Any]] = {
+    "retrain": {"recipe": "plain", "settings": {}},
+    "relabel": {"rule": "paper", "reference": "teacher", "other": "hold", "gripper": "keep", "yaw": "keep",
+                "hold": "any"},
+}
+
+
+def as_it_ran(data: dict[str, Any]) -> dict[str, Any]:
+    """A saved config (an experiment folder's config.json) with each setting it does not name set to
+    the value it ran with (``ADDED_LATER``), so an old folder is read, reported and archived as it
+    ran, not under today's defaults."""
+    out = json.loads(json.dumps(data))
+    retrain = out.setdefault("retrain", {})
+    for key, value in ADDED_LATER["retrain"].items():
+        retrain.setdefault(key, json.loads(json.dumps(value)))
+    for method in out.get("methods", []):
+        if isinstance(method, dict) and isinstance(method.get("relabel"), dict):
+            for key, value in ADDED_LATER["relabel"].items():
+                method["relabel"].setdefault(key, value)
+    return out
+
+
 # what `pretrain` may replace: PretrainDefaults' fields but M (the top-level `demos`) and its note
 PRETRAIN_KEPT = ("demos", "failures")
 RULES = {"float": "a number >= 0", "int": "an integer >= 1", "str": "a non-empty name"}

@@ -11,7 +11,7 @@ import numpy as np
 
 from olaf.errors import OlafError
 from olaf.evaluate import mean_std
-from olaf.experiments.config import ExperimentConfig
+from olaf.experiments.config import ExperimentConfig, as_it_ran
 from olaf.experiments.layout import Layout, PooledLayout
 from olaf.experiments.paper import PAPER_PROTOCOL, paper_value
 from olaf.experiments.plan import plan
@@ -23,11 +23,11 @@ POOL_FREE_KEYS = ("name", "description", "reasons", "seeds", "methods")  # what 
 
 
 def load_saved_config(out: str | Path) -> ExperimentConfig:
-    """The config an experiment folder was run with."""
+    """The config an experiment folder was run with (a setting added since, at the value it ran with)."""
     layout = Layout(Path(out))
     if not layout.config.exists():
         raise OlafError(f"{out} is not an experiment folder (no config.json)")
-    return ExperimentConfig.from_dict(json.loads(layout.config.read_text()))
+    return ExperimentConfig.from_dict(as_it_ran(json.loads(layout.config.read_text())))
 
 
 def pool(folders: list[str | Path], out: str | Path) -> tuple[ExperimentConfig, PooledLayout]:
