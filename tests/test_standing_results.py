@@ -20,6 +20,7 @@ from pathlib import Path
 import pytest
 
 from olaf.experiments.config import ADDED_LATER as CONFIG_ADDED_LATER
+from olaf.experiments.config import ExperimentConfig
 from olaf.experiments.paper import paper_value
 from olaf.experiments.report import collect_results, open_report, paired_cells
 
@@ -308,7 +309,7 @@ def test_a_changed_setting_or_an_unrenamed_reader_is_caught(tmp_path: Path) -> N
     assert _same_settings(then, now, "x", before_rename=True) == ["x.retrain.recipe: not in the archive, None now"]
 
 
-def test_an_archive_from_before_a_setting_reads_as_it_ran() -> None:
+def test_an_archive_from_before_a_setting_reads_as_it_ran(tmp_path: Path) -> None:
     """An archive whose config.json names no recipe ran the plain recipe (the only one then): it is
     reported as plain, not as today's default."""
     folder = RESULTS / "table1" / "can_m50_long_30-33"
@@ -316,6 +317,19 @@ def test_an_archive_from_before_a_setting_reads_as_it_ran() -> None:
     config, _ = open_report(folder)
     assert config.retrain.recipe == "plain"
     assert {config.recipe_of("can", method) for method in config.methods} == {"plain"}
+    # resumed with a config left to today's default, it would train its other cells another way: refused
+    from olaf.errors import OlafError
+    from olaf.experiments.layout import Layout
+    from olaf.experiments.runner import save_config
+
+    copy = tmp_path / "old"
+    copy.mkdir()
+    (copy / "config.json").write_text((folder / "config.json").read_text())
+    today = ExperimentConfig.from_dict(json.loads((folder / "config.json").read_text()))
+    assert today.retrain.recipe is None
+    with pytest.raises(OlafError, match=r"different experiment \(keys \['retrain'\] differ\)"):
+        save_config(today, Layout(copy))
+    save_config(config, Layout(copy))  # as it ran: the same experiment
 
 
 def test_the_learning_rate_probe_pairs_with_its_archive() -> None:

@@ -11,9 +11,9 @@ closes the gripper, over the stage's object in the state text as the grounded ru
 (``GRASP_XY_CM`` 1.5 and ``GRASP_ABOVE_CM`` 3 on Can: sideways median 1.4, height 0 to 3 from the
 10th to the 90th percentile), and, where the text gives the object an angle, the yaw error left
 to turn (:func:`olaf.critic.intent.yaw_error`) when they close; and the gripper's opening in the
-state text where the demos hold the object (the simulator's check, read here to measure the task's
-``hold_opening``, which the grounded rule's ``hold: task`` then reads from the text alone): its
-1st and 99th percentiles, widened by ``HOLD_MARGIN`` on each side.
+state text where the demos grasp the object (robosuite's finger-pad contact check, read here to
+measure the task's ``hold_opening``, which the grounded rule's ``hold: task`` then reads from the
+text alone): its 1st and 99th percentiles, widened by ``HOLD_MARGIN`` on each side.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ def main() -> None:
         if args.task:
             from olaf.envs import make_env
 
-            env = make_env(args.task)  # one simulator for both passes over the demos' text scenes
+            env = make_env(args.task)  # one simulator for the three passes over the demos
             try:
                 first_close(env, path, args.task)
                 yaw_profile(env, path, args.task)
@@ -128,8 +128,10 @@ HOLD_MARGIN = 3  # openings (x1000) added on each side of the demos' 1st-99th pe
 
 
 def hold_opening(env, path: str) -> None:
-    """The gripper's opening in the state text (x1000) on the demo steps where the simulator says
-    the robot holds the object, and the band ``hold: task`` reads as holding."""
+    """The gripper's opening in the state text (x1000) on the demo steps where robosuite's
+    finger-pad contact check says the robot grasps the object, and the band ``hold: task`` reads as
+    holding. Not :meth:`TaskEnv.holding`, whose "evidently carried" branch also counts Coffee's pod
+    seated in its holder, off its resting height beside a shut gripper (openings 1-10)."""
     from olaf.critic.scene import parse_state_text
 
     held, free = [], []
@@ -139,11 +141,11 @@ def hold_opening(env, path: str) -> None:
             for state in episode.states:
                 env.set_state(state)
                 opening = parse_state_text(env.state_text())["Gripper Opening"][0]
-                (held if env.holding() else free).append(opening)
+                (held if env.is_grasping(env.grasp_object) else free).append(opening)
     low, high = np.percentile(held, [1, 99])
-    print(f"  gripper opening where the demos hold the object ({len(held)} steps), 1/10/50/90/99 percentiles:",
+    print(f"  gripper opening where the demos grasp the object ({len(held)} steps), 1/10/50/90/99 percentiles:",
           np.percentile(held, [1, 10, 50, 90, 99]).round(0), f"-> hold band ({int(round(low)) - HOLD_MARGIN}, "
-          f"{int(round(high)) + HOLD_MARGIN}); where they do not hold ({len(free)} steps), 1/10/50:",
+          f"{int(round(high)) + HOLD_MARGIN}); where they do not ({len(free)} steps), 1/10/50:",
           np.percentile(free, [1, 10, 50]).round(0))
 
 

@@ -50,6 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from olaf.critic.intent import wrap_degrees, yaw_error
+from olaf.critic.scene import DEFAULT_HOLD, HOLD_RULES
 from olaf.data.hdf5 import iter_episodes, open_dataset
 from olaf.data.interactions import STATUS_KEY, RelabelStatus
 
@@ -70,9 +71,11 @@ def main() -> None:
                         help="where the teacher turns, by the stage the state text gives, and what predicts it")
     parser.add_argument("--gripper-zone", action="store_true",
                         help="where the teacher closes, against the scene gripper's zone at a few heights")
-    parser.add_argument("--hold", default="any", choices=("any", "task"),
+    parser.add_argument("--hold", default=DEFAULT_HOLD, choices=HOLD_RULES,
                         help="with --gripper-zone or --yaw-by-stage: which openings the text scenes read as holding")
     args = parser.parse_args()
+    if args.hold != DEFAULT_HOLD and not (args.gripper_zone or args.yaw_by_stage):
+        parser.error("--hold reads the text scenes of --gripper-zone or --yaw-by-stage")
     here = args.folder / args.task / f"seed{args.seed}"
     teachers = sorted(here.glob("*__relabel_*_teacher*.hdf5"))
     if not teachers:
@@ -120,10 +123,11 @@ def main() -> None:
               f"| {np.mean(grip_before):.0%} | {np.mean(grip_after):.0%} | {np.mean(missed):.0%} |")
 
 
-def window_scenes(path: Path, task: str, hold: str = "any"):
+def window_scenes(path: Path, task: str, hold: str):
     """Each teacher-relabeled window step of the relabeling at ``path``: (its scene rebuilt from the
-    state text alone, as the grounded rule sees it; the teacher's action; the policy's action; whether
-    the simulator holds the object, which the rule never reads; the gripper's opening in the text)."""
+    state text alone, as the grounded rule sees it, holding read by ``hold``; the teacher's action;
+    the policy's action; whether the simulator holds the object (:meth:`TaskEnv.holding`, the
+    episode replayed in order), which the rule never reads; the gripper's opening in the text)."""
     from olaf.critic.scene import parse_state_text, text_only_scene
     from olaf.data.hdf5 import env_args_of
     from olaf.envs import env_from_args
@@ -134,8 +138,11 @@ def window_scenes(path: Path, task: str, hold: str = "any"):
         for _, episode in iter_episodes(path):
             status = episode.extras[STATUS_KEY]
             policy = episode.extras["relabel_original_actions"]
-            for i in np.flatnonzero(status == RelabelStatus.RELABELED):
-                env.set_state(episode.states[i])
+            relabeled = set(np.flatnonzero(status == RelabelStatus.RELABELED).tolist())
+            for i in range(max(relabeled) + 1 if relabeled else 0):
+                env.replay_state(episode.states[i], i)  # in order: holding() reads the object's resting height
+                if i not in relabeled:
+                    continue
                 text = env.state_text()
                 opening = parse_state_text(text).get("Gripper Opening", [np.nan])[0]
                 yield text_only_scene(task, text, hold), episode.actions[i], policy[i], bool(env.holding()), opening
@@ -143,7 +150,7 @@ def window_scenes(path: Path, task: str, hold: str = "any"):
         env.close()
 
 
-def gripper_zone(path: Path, task: str, hold: str = "any") -> None:
+def gripper_zone(path: Path, task: str, hold: str) -> None:
     """The ``--gripper-zone`` tables of the teacher relabeling at ``path`` (the module's docstring)."""
     from olaf.critic.ground import GRASP_ABOVE_CM, GRASP_XY_CM, GRIPPER_GATES, scene_gripper, stage_offset
 
@@ -202,7 +209,7 @@ def object_turn(scene, period: float) -> int | None:
     return 1 if wrap_degrees(error, period) >= 0 else -1
 
 
-def yaw_by_stage(path: Path, task: str, hold: str = "any") -> None:
+def yaw_by_stage(path: Path, task: str, hold: str) -> None:
     """The ``--yaw-by-stage`` table of the teacher relabeling at ``path`` (the module's docstring)."""
     rows: dict[str, dict[str, list]] = defaultdict(lambda: defaultdict(list))
     for scene, teacher_action, policy_action, _, _ in window_scenes(path, task, hold):

@@ -56,9 +56,7 @@ def reference_expert(env: TaskEnv, reference: str, seed: int = 0) -> ScriptedExp
 
 def restore(env: TaskEnv, first: np.ndarray, state: np.ndarray, t: int) -> None:
     """The env in ``state`` at step ``t``, with the object's resting height from the episode's first state."""
-    env.set_state(first)
-    env.t = 0
-    env._track_rest_height()
+    env.replay_state(first, 0)
     env.set_state(state)
     env.t = t
 
@@ -163,7 +161,7 @@ def write_labeled(source: Path, out: Path, reference: str, scope: str, k: int, h
 def cell(job: tuple[str, str, int, str, str, str, int, str]) -> dict:
     """Label, retrain and test one (seed, reference, scope), resumable through its marker."""
     from olaf.evaluate import evaluate
-    from olaf.experiments.config import ExperimentConfig
+    from olaf.experiments.report import load_saved_config
     from olaf.seeds import EVAL_SEED_BASE
     from olaf.train import train
 
@@ -178,7 +176,7 @@ def cell(job: tuple[str, str, int, str, str, str, int, str]) -> dict:
     data = folder / f"{key}.hdf5"
     counts = write_labeled(Path(experiment) / task / f"seed{seed}" / f"{interactions}.hdf5", data, reference, scope, k,
                            how)
-    config = ExperimentConfig.from_dict(json.loads((Path(experiment) / "config.json").read_text()))
+    config = load_saved_config(experiment)
     demos = Path(experiment) / task / f"seed{seed}" / "pretrain" / "demos.hdf5"
     # the experiment's own BC cell's training (architecture, schedule, recipe), its checkpoint chosen on validation
     train_config = config.train_config(task, [str(demos), str(data)], seed, select="validation")

@@ -611,7 +611,7 @@ def build_parser() -> argparse.ArgumentParser:
                         f"ask toward an object follows the same profile) ({chosen}{CHOSEN_GROUNDED['yaw']})")
     p.add_argument("--hold", choices=HOLD_RULES,
                    help="which gripper openings in the state text the grounded rule reads as holding the object: "
-                        "any (between shut and half open) or task (the task's band, where its demos hold it) "
+                        "any (between shut and half open) or task (the task's band, where its demos grasp it) "
                         f"({chosen}{CHOSEN_GROUNDED['hold']})")
     p.add_argument("--overwrite", action="store_true")
     critic_args(p)

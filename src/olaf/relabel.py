@@ -27,6 +27,7 @@ from olaf.critic.backends import check_options
 from olaf.critic.base import DEFAULT_PROTOCOL, DEFAULT_TEMPERATURE, Decision, query_at, stop_query
 from olaf.critic.cache import DEFAULT_CACHE, Ledger
 from olaf.critic.proposals import DEFAULT_PROPOSAL, DEFAULT_SCALE, Proposal, check_proposal, to_ints
+from olaf.critic.scene import DEFAULT_HOLD
 from olaf.data.episode import Episode
 from olaf.data.hdf5 import check_output_path, decode_attr, env_args_of, episode_names, open_dataset, read_episode
 from olaf.data.interactions import (
@@ -57,9 +58,10 @@ RULES = ("paper", "grounded", "teacher")
 # The grounded rule's settings chosen on development seeds (benchmarks/RESULTS.md, "Grounded
 # relabeling"): other "object" and gripper "scene" on Can seed 93 (0.62 of the teacher-window ceiling
 # with the embedded reader, 0.68 with the oracle), yaw "object" on Square seed 94 (0.68 against 0.22
-# without; on Can it changes nothing), hold "any" (the reading every measured setting ran with; "task" is
-# not chosen on any seed). RelabelConfig's own defaults stay as they were, so frozen configs keep their
-# meaning; `olaf relabel --rule grounded`, the page's pipeline and `make demo` take these.
+# without; on Can it changes nothing), hold "any" (the reading every other setting was measured with;
+# "task", tried on Threading seed 97, was not chosen). RelabelConfig's own defaults stay as they were,
+# so frozen configs keep their meaning; `olaf relabel --rule grounded`, the page's pipeline and
+# `make demo` take these.
 CHOSEN_GROUNDED = MappingProxyType({"rule": "grounded", "other": "object", "gripper": "scene", "yaw": "object",
                                     "hold": "any"})
 # The order a results key names the settings in (olaf.experiments); every field is listed.
@@ -109,7 +111,7 @@ class RelabelConfig:
     # which gripper openings in the text the grounded rule reads as holding the object: "any" (between
     # shut on nothing and half open) or "task" (the task's own band, where its demos hold it;
     # olaf.critic.scene.HOLD_RULES)
-    hold: str = "any"
+    hold: str = DEFAULT_HOLD
 
     def __post_init__(self) -> None:
         if self.critic is not None:
@@ -139,8 +141,9 @@ class RelabelConfig:
             raise OlafError(f"unknown setting yaw {self.yaw!r} for the grounded rule; known: {', '.join(YAW_RULES)}")
         if self.hold not in HOLD_RULES:
             raise OlafError(f"unknown setting hold {self.hold!r} for the grounded rule; known: {', '.join(HOLD_RULES)}")
-        if self.hold != "any" and self.rule != "grounded":
-            raise OlafError(f"hold {self.hold!r} is a setting of the grounded rule; rule {self.rule!r} reads no scene")
+        if self.hold != DEFAULT_HOLD and self.rule != "grounded":
+            raise OlafError(f"hold {self.hold!r} is a setting of the grounded rule; rule {self.rule!r} does not "
+                            "ground actions in each step's state text")
         if self.gripper != "keep" and self.rule != "grounded":
             raise OlafError(f"gripper {self.gripper!r} is a setting of the grounded rule; rule {self.rule!r} keeps "
                             "the policy's gripper or writes its own")
@@ -291,8 +294,7 @@ def relabel_episode(episode: Episode, name: str, env: TaskEnv, critic, proposal:
 
 
 def _grounded(env: TaskEnv, episode: Episode, steps: list[int], decisions: dict[int, Decision],
-              other: str, gripper: str = "keep", yaw: str = "keep",
-              hold: str = "any") -> tuple[dict[int, Decision], dict[int, np.ndarray]]:
+              other: str, gripper: str, yaw: str, hold: str) -> tuple[dict[int, Decision], dict[int, np.ndarray]]:
     """The window's decisions (a step the rule cannot ground becomes a failed one) and each grounded
     step's action: the reader's intent grounded in the step's scene rebuilt from its state text alone."""
     from olaf.critic.ground import grounded_action
@@ -390,6 +392,14 @@ def relabel(interactions: str | Path, out: str | Path, config: RelabelConfig, ov
         critic = critic or make_critic(config.critic, proposal, protocol=config.protocol, cache_dir=cache_dir,
                                        temperature=config.temperature, options=options)
         env = env_from_args(env_args_of(f), str(interactions))
+        if config.rule == "grounded":  # a task with no measured band: said before any critic is asked
+            from olaf.critic.scene import hold_band
+
+            try:
+                hold_band(type(env), config.hold)
+            except OlafError:
+                env.close()
+                raise
         attrs = {key: decode_attr(v) for key, v in f["data"].attrs.items() if key.startswith("olaf_")}
         attrs["olaf_relabel"] = {**asdict(config), "k": k, "cache_dir": None if cache_dir is None else str(cache_dir),
                                  "options": {key: v for key, v in options.items() if "key" not in key.lower()},

@@ -165,25 +165,34 @@ def test_grounded_relabels_read_only_the_state_text(can_interactions: Path, tmp_
     pipeline's grounding step never asks the simulator for its stage or a reference expert."""
     import json
 
+    import olaf.critic.scene as scene_module
     import olaf.relabel as relabel_module
 
-    real = relabel_module._grounded
+    real, real_scene = relabel_module._grounded, scene_module.text_only_scene
+    holds = set()  # the hold each text scene was read with
 
     def guarded(env, episode, steps, decisions, *settings):
         def refuse(*args, **kwargs):
             raise AssertionError("the grounded rule asked the simulator for what the text does not carry")
-        env.stage = env.expert_action = refuse  # instance attributes shadow the methods while it grounds
+        # instance attributes shadow the methods while it grounds
+        env.stage = env.expert_action = env.holding = env.is_grasping = refuse
         try:
             return real(env, episode, steps, decisions, *settings)
         finally:
-            del env.stage, env.expert_action
+            del env.stage, env.expert_action, env.holding, env.is_grasping
+
+    def scene_read(task, text, hold_setting=scene_module.DEFAULT_HOLD):
+        holds.add(hold_setting)
+        return real_scene(task, text, hold_setting)
 
     monkeypatch.setattr(relabel_module, "_grounded", guarded)
+    monkeypatch.setattr(scene_module, "text_only_scene", scene_read)
     out = tmp_path / "grounded.hdf5"
     summary = relabel(can_interactions, out, RelabelConfig(critic="oracle", rule="grounded", gripper=gripper,
                                                            yaw=yaw, hold=hold), progress=False, cache_dir=None)
     monkeypatch.undo()
     assert summary.stops >= 1 and summary.relabeled_steps > 0
+    assert holds == {hold}  # the setting reaches every scene the rule reads
     env = make_env("can")
     checked = 0
     try:

@@ -1,5 +1,7 @@
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -135,20 +137,26 @@ def test_the_task_hold_band_reads_a_half_shut_gripper_at_the_object_as_not_holdi
         text_only_scene("can", held, "tight")
 
 
-def test_a_task_without_a_measured_hold_band_says_how_to_measure_one(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_task_without_a_measured_hold_band_says_how_to_measure_one(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
+                                                                     can_interactions: Path) -> None:
     from olaf.critic.scene import text_only_scene
     from olaf.envs import TASKS
-    from olaf.errors import OlafError
+    from olaf.relabel import RelabelConfig, relabel
 
     monkeypatch.setattr(TASKS.load("can"), "hold_opening", None)
     with pytest.raises(OlafError, match="task 'can' has no hold_opening.*demo_speed.py"):
         text_only_scene("can", _state((3, -15, 85), 40), "task")
+    out = tmp_path / "r.hdf5"
+    with pytest.raises(OlafError, match="task 'can' has no hold_opening"):  # before any critic is asked
+        relabel(can_interactions, out, RelabelConfig(critic="oracle", rule="grounded", hold="task"), progress=False,
+                cache_dir=None)
+    assert not out.exists()
 
 
 @pytest.mark.parametrize("task", ["can", "square", "threading", "coffee"])
 def test_each_task_hold_band_holds_where_its_scripted_demo_holds(task: str) -> None:
     """The band each task ships (TaskEnv.hold_opening) holds the gripper's opening on the steps a
-    scripted demo, one not among the demos it was measured on, holds the object, and leaves out
+    scripted demo, one not among the demos it was measured on, grasps the object, and leaves out
     the gripper opened wide."""
     from olaf.collect import run_expert_episode
     from olaf.envs import make_env, make_expert
@@ -161,7 +169,7 @@ def test_each_task_hold_band_holds_where_its_scripted_demo_holds(task: str) -> N
         for state in episode.states:
             env.set_state(state)
             openings.append(parse_state_text(env.state_text())["Gripper Opening"][0])
-            if env.holding():
+            if env.is_grasping(env.grasp_object):  # the check the band was measured with (demo_speed.py)
                 held.append(openings[-1])
     finally:
         env.close()

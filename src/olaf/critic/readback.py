@@ -22,7 +22,7 @@ import numpy as np
 from olaf.critic import DEFAULT_CRITIC
 from olaf.critic.base import Decision, Query
 from olaf.critic.intent import ONEDIM_MOVES
-from olaf.critic.scene import scene_of, text_only_scene
+from olaf.critic.scene import DEFAULT_HOLD, scene_of, text_only_scene
 from olaf.data.interactions import DEFAULT_K
 from olaf.envs.base import TaskEnv
 
@@ -145,6 +145,6 @@ class Reader:
         from olaf.critic.intent import Intent
 
         # the stop is the window's first and last step here
-        scene = text_only_scene(env.name, query.state_text, self.grounded.get("hold", "any"))
+        scene = text_only_scene(env.name, query.state_text, self.grounded.get("hold", DEFAULT_HOLD))
         return grounded_action(Intent(**decision.audit["intent"]), scene, scene, query.original,
                                self.grounded["other"], scene, self.grounded["gripper"], self.grounded["yaw"])

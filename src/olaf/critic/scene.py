@@ -90,11 +90,12 @@ def scene_of(env: TaskEnv) -> Scene:
 
 
 # What the text-only scene reads as "holding": the gripper's opening (x1000, as the textualized
-# state prints it) between fully shut on nothing and half open, with the gripper at the object
-# (hold "any"); or within the task's own band, where its demos hold the object (hold "task",
+# state prints it), with the gripper at the object: between fully shut on nothing and half open
+# (hold "any"), or within the task's own band, where its demos grasp the object (hold "task",
 # olaf.envs.base.TaskEnv.hold_opening).
 HOLD_OPENING = (10, 55)
 HOLD_RULES = ("any", "task")
+DEFAULT_HOLD = "any"
 HOLD_CM = 6.0
 HOVER_CM = 8.0  # "get above" an object: this far above it
 
@@ -111,7 +112,7 @@ def hold_band(cls: type[TaskEnv], hold: str) -> tuple[int, int]:
     return cls.hold_opening
 
 
-def text_only_scene(task: str, state_text: str, hold: str = "any") -> Scene:
+def text_only_scene(task: str, state_text: str, hold: str = DEFAULT_HOLD) -> Scene:
     """The scene from the textualized state alone, as a critic with no correction and no simulator
     would see it: positions and angles, the gripper's opening, and the task's description (its
     stages and what each is for, as the prompt's task paragraph gives them). The stage and whether

@@ -105,7 +105,8 @@ class TaskEnv(ABC):
     # stage -> (what the gripper should head for, the purpose in words), for corrections
     stage_goals: ClassVar[dict[str, tuple[str, str]]]
     # The gripper's opening in the state text (x1000) that reads as holding the task's object, open
-    # interval: where its scripted demos hold it, 1st to 99th percentile widened by 3 on each side
+    # interval: where its scripted demos grasp it (robosuite's finger-pad contact check), 1st to 99th
+    # percentile widened by 3 on each side
     # (benchmarks/development/demo_speed.py --task on 20 demos, `olaf collect-demos --n 20 --seed 98000
     # --noise 0.2 --jitter 0.005`, 2026-12-22). The grounded rule's ``hold: task`` reads it; None: not measured.
     hold_opening: ClassVar[tuple[int, int] | None] = None
@@ -336,6 +337,15 @@ class TaskEnv(ABC):
         lifted = self.object_pos[2] > self._rest_z + 0.02
         between = np.linalg.norm(self.grasp_pos - self.eef_pos) < 0.03
         return bool(lifted and between and self.gripper_opening < 0.075)
+
+    def replay_state(self, state: np.ndarray, t: int) -> dict[str, np.ndarray]:
+        """Restore step ``t`` of a recorded episode, replayed in order from its first state (``t`` 0),
+        so that what depends on the episode so far, the object's resting height that :meth:`holding`
+        reads, is as it was when recorded; returns the observation there."""
+        obs = self.set_state(state)
+        self.t = t
+        self._track_rest_height()
+        return obs
 
     def _track_rest_height(self) -> None:
         z = float(self.object_pos[2])

@@ -302,7 +302,7 @@ class ExperimentConfig:
 ADDED_LATER: dict[str, dict[str, Any]] = {
     "retrain": {"recipe": "plain", "settings": {}},
     "relabel": {"rule": "paper", "reference": "teacher", "other": "hold", "gripper": "keep", "yaw": "keep",
-                "hold": "any"},
+                "hold": "any"},  # the values then, spelled out: not today's defaults, which may change
 }
 
 
@@ -311,10 +311,14 @@ def as_it_ran(data: dict[str, Any]) -> dict[str, Any]:
     the value it ran with (``ADDED_LATER``), so an old folder is read, reported and archived as it
     ran, not under today's defaults."""
     out = json.loads(json.dumps(data))
+    if not isinstance(out, dict):
+        return out  # from_dict names what is wrong with it
     retrain = out.setdefault("retrain", {})
-    for key, value in ADDED_LATER["retrain"].items():
-        retrain.setdefault(key, json.loads(json.dumps(value)))
-    for method in out.get("methods", []):
+    if isinstance(retrain, dict):  # else from_dict names what is wrong with it
+        for key, value in ADDED_LATER["retrain"].items():
+            retrain.setdefault(key, json.loads(json.dumps(value)))
+    methods = out.get("methods")
+    for method in methods if isinstance(methods, list) else []:
         if isinstance(method, dict) and isinstance(method.get("relabel"), dict):
             for key, value in ADDED_LATER["relabel"].items():
                 method["relabel"].setdefault(key, value)

@@ -45,8 +45,9 @@ def source_commit() -> dict[str, Any] | None:
 
 
 def machine() -> dict[str, Any]:
-    """The machine and software a run uses: CPU model, the SIMD level torch dispatches to, logical
-    cores, platform, Python and the numerical packages' versions, olaf's commit."""
+    """The machine and software of the process that starts a run: CPU model, the SIMD level torch
+    dispatches to, logical cores, the GPUs torch sees and its CUDA, platform, Python and the numerical
+    packages' versions, olaf's commit. With the ray executor, workers on other nodes are not recorded."""
     import torch
 
     versions = {}
@@ -55,6 +56,9 @@ def machine() -> dict[str, Any]:
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             versions[name] = None
+    gpus = ([torch.cuda.get_device_name(i) for i in range(torch.cuda.device_count())]
+            if torch.cuda.is_available() else [])
     return {"cpu": cpu_model(), "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
-            "cores": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version(),
-            "packages": versions, "olaf": source_commit()}
+            "cores": os.cpu_count(), "gpus": gpus, "cuda": torch.version.cuda if gpus else None,
+            "platform": platform.platform(), "python": platform.python_version(), "packages": versions,
+            "olaf": source_commit()}

@@ -298,8 +298,8 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
         lines[-1] += (" Copied in from other folders, not run here: "
                       + ", ".join(f"{k} {v / 60:.1f} min" for k, v in results["copied_seconds"].items()) + ".")
     if results.get("machines"):
-        lines += ["", "Ran on: " + "; ".join(results["machines"]) + " (the same config gives other data on another "
-                  "kind of machine)."]
+        lines += ["", "Ran on: " + "; ".join(results["machines"]) + " (where each run started; the same config "
+                  "gives other data on another kind of machine)."]
     if results["missing"]:
         lines += ["", f"Unfinished: {len(results['missing'])} job(s) (rerun the same command to finish them)."]
     return "\n".join(lines) + "\n"
@@ -316,8 +316,9 @@ def machines(runs: list[dict[str, Any]]) -> list[str]:
         source = m.get("olaf") or {}
         commit = (source.get("commit", "")[:7] + (" with modified src" if source.get("src_modified") else "")
                   if source else "no git checkout")
-        text = (f"{m['cpu']} ({m['torch_cpu_capability']}, {m['cores']} cores), torch {m['packages'].get('torch')}, "
-                f"mujoco {m['packages'].get('mujoco')}, olaf {commit}")
+        gpus = f", {', '.join(m['gpus'])} (CUDA {m['cuda']})" if m.get("gpus") else ""
+        text = (f"{m['cpu']} ({m['torch_cpu_capability']}, {m['cores']} cores){gpus}, torch "
+                f"{m['packages'].get('torch')}, mujoco {m['packages'].get('mujoco')}, olaf {commit}")
         if text not in out:
             out.append(text)
     return out

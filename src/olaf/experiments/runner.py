@@ -17,7 +17,7 @@ from typing import Any
 from olaf.critic.backends import check_options
 from olaf.errors import OlafError
 from olaf.experiments.archive import is_archive
-from olaf.experiments.config import ExperimentConfig, MethodSpec
+from olaf.experiments.config import ExperimentConfig, MethodSpec, as_it_ran
 from olaf.experiments.executors import make_executor
 from olaf.experiments.layout import Layout
 from olaf.experiments.plan import plan
@@ -46,8 +46,8 @@ def save_config(config: ExperimentConfig, layout: Layout) -> None:
     current = json.loads(json.dumps(config.to_dict()))  # as JSON reads it back (tuples become lists)
     if path.exists():
         saved = json.loads(path.read_text())
-        try:  # through the config class: a key added since (at its default) is no difference
-            saved = json.loads(json.dumps(ExperimentConfig.from_dict(saved).to_dict()))
+        try:  # through the config class, each key added since at the value the folder ran with
+            saved = json.loads(json.dumps(ExperimentConfig.from_dict(as_it_ran(saved)).to_dict()))
         except (ValueError, TypeError, OlafError):
             pass  # not a config this version reads: compared as it is, so the keys that differ are named
         saved, compared = _settings(saved), _settings(current)
