@@ -98,6 +98,24 @@ def test_index_is_valid_after_every_episode_before_close(tmp_path: Path) -> None
     assert check_dataset(path).samples == 10 and check_dataset(path).incomplete == ""
 
 
+def test_a_kill_between_a_shard_and_its_index_loses_no_finished_episode(tmp_path: Path,
+                                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    from olaf.data.hdf5 import fold_index
+
+    path = tmp_path / "d.hdf5"
+    writer = DatasetWriter(path, ENV_ARGS)
+    writer.add(_episode(4, 0))
+    written = writer._write_index
+    monkeypatch.setattr(writer, "_write_index", lambda: None)  # killed after the shard, before the index
+    writer.add(_episode(6, 1))
+    monkeypatch.setattr(writer, "_write_index", written)
+    assert check_dataset(path).episodes == 1  # the index links the first only
+    assert fold_index(path) == 2  # the finished shard is kept
+    kept = list(iter_episodes(path))
+    assert [len(e) for _, e in kept] == [4, 6] and check_dataset(path).samples == 10
+    assert np.array_equal(kept[1][1].actions, _episode(6, 1).actions)
+
+
 def test_writer_refuses_to_overwrite(tmp_path: Path) -> None:
     path = tmp_path / "d.hdf5"
     path.write_bytes(b"x")
@@ -202,19 +220,21 @@ def test_killed_collection_leaves_a_valid_file(tmp_path: Path) -> None:
     _wait_for_episodes(out, 2)
     os.kill(proc.pid, signal.SIGKILL)
     proc.communicate(timeout=30)
-    report = check_dataset(out)  # the index links the shards that were finished
-    assert report.episodes >= 2 and "killed" in report.incomplete
+    report = check_dataset(out)  # the index links the shards that were finished (the kill may land
+    assert report.episodes >= 1 and "killed" in report.incomplete  # after a shard, before its index)
     assert len(list(iter_episodes(out))) == report.episodes
+    finished = len(list(out.with_name(out.name + ".parts").glob("demo_*.hdf5")))  # each renamed in complete
+    assert finished >= 2 and finished in (report.episodes, report.episodes + 1)
     before = [e.actions for _, e in iter_episodes(out)]
     folded = subprocess.run([sys.executable, "-m", "olaf.cli", "fold", str(out)], capture_output=True, text=True,
                             timeout=60)
-    assert folded.returncode == 0 and f"folded {report.episodes} episodes" in folded.stdout
+    assert folded.returncode == 0 and f"folded {finished} episodes" in folded.stdout  # every finished one
     assert not out.with_name(out.name + ".parts").exists()  # self-contained now
     moved = tmp_path / "elsewhere" / "demos.hdf5"
     moved.parent.mkdir()
     out.rename(moved)
     again = check_dataset(moved)
-    assert again.episodes == report.episodes and "stopped without finishing" in again.incomplete
+    assert again.episodes == finished and "stopped without finishing" in again.incomplete
     assert all(np.array_equal(a, e.actions) for a, (_, e) in zip(before, iter_episodes(moved)))
 
 

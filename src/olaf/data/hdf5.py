@@ -305,8 +305,9 @@ def iter_episodes(path: str | Path) -> Iterator[tuple[str, Episode]]:
 
 def fold_index(path: str | Path) -> int:
     """Make the index a killed run left behind (episodes as links into ``<path>.parts/``) one
-    self-contained file, atomically, and remove the shards; returns the episodes kept. The file
-    stays marked incomplete (the run did not finish)."""
+    self-contained file, atomically, and remove the shards; returns the episodes kept: those the
+    index links and a finished shard it did not link yet. The file stays marked incomplete (the run
+    did not finish)."""
     path = Path(path)
     parts = path.with_name(path.name + ".parts")
     if not parts.is_dir():
@@ -317,6 +318,16 @@ def fold_index(path: str | Path) -> int:
         attrs = {key: decode_attr(value) for key, value in data.attrs.items() if key not in ("total", "env_args")}
         env_args = env_args_of(f)
         total = sum(int(data[name].attrs["num_samples"]) for name in names)
+    # a kill between an episode's shard (renamed into place only when complete) and the index that
+    # links it leaves that shard unlinked: it is a finished episode, kept
+    while (parts / f"{episode_name(len(names))}.hdf5").is_file():
+        name = episode_name(len(names))
+        try:
+            with h5py.File(parts / f"{name}.hdf5", "r") as shard:
+                total += int(shard[name].attrs["num_samples"])
+        except (OSError, KeyError):
+            break  # not a shard this writer finished: left out
+        names.append(name)
     if attrs.get(INCOMPLETE_ATTR) == STILL_RUNNING:
         attrs[INCOMPLETE_ATTR] = f"the run writing it stopped without finishing (killed?) after {len(names)} episodes"
     with _signals_deferred(), atomic_write(path) as tmp, h5py.File(tmp, "w") as out:
