@@ -1,9 +1,9 @@
 """What made a run: the machine, the library versions and olaf's commit, kept in ``runs.json``.
 
-The same config and seed give the same pipeline on one kind of machine, and not across kinds
+The same config and seed give the same pipeline on one machine, and apparently not across kinds
 (benchmarks/RESULTS.md, "Not the same data": Can seed 93's demos, pretraining and interactions
-differed between two machines): the numbers a run reports depend on where it ran, so each run
-says where, and a rerun that disagrees with an archive can be told apart from a changed result.
+differed between two days' machines): so each run says where it ran, and a rerun that disagrees
+with an archive can be told apart from a changed result.
 """
 
 from __future__ import annotations

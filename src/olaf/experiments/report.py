@@ -298,8 +298,8 @@ def markdown(config: ExperimentConfig, results: dict[str, Any]) -> str:
         lines[-1] += (" Copied in from other folders, not run here: "
                       + ", ".join(f"{k} {v / 60:.1f} min" for k, v in results["copied_seconds"].items()) + ".")
     if results.get("machines"):
-        lines += ["", "Ran on: " + "; ".join(results["machines"]) + " (where each run started; the same config "
-                  "gives other data on another kind of machine)."]
+        lines += ["", "Ran on: " + "; ".join(results["machines"]) + " (where each run started; another kind of "
+                  "machine may give other data)."]
     if results["missing"]:
         lines += ["", f"Unfinished: {len(results['missing'])} job(s) (rerun the same command to finish them)."]
     return "\n".join(lines) + "\n"
