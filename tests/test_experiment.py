@@ -348,6 +348,12 @@ def test_rerun_skips_finished_jobs_and_refuses_another_config(tiny_run: tuple[Pa
     assert machine["packages"]["torch"] == torch.__version__ and machine["cores"] == os.cpu_count()
     assert machine["olaf"] is None or len(machine["olaf"]["commit"]) == 40
     assert f"Ran on: {machine['cpu']} ({machine['torch_cpu_capability']}" in (out / "results.md").read_text()
+    assert set(machine["numerics"]) == {"cpu_vendor", "simd", "env"}  # what else decides the floats
+    assert all(os.environ[k] == v for k, v in machine["numerics"]["env"].items())
+    from olaf.policies.checkpoint import weights_fingerprint
+
+    pretrained = json.loads((out / "can" / "seed0" / "pretrain.done.json").read_text())
+    assert pretrained["weights"] == weights_fingerprint(out / "can" / "seed0" / "pretrain" / "policy")
     with pytest.raises(OlafError, match="different experiment.*interactions"):
         run_experiment(load_config("tiny", {"interactions": 4}), out, progress=False)
     # a folder written before a config key existed (here: reasons) resumes; the key at its default

@@ -11,7 +11,7 @@ import torch
 from olaf.data.sequence import SequenceDataset
 from olaf.errors import DatasetError, OlafError
 from olaf.policies.base import Normalization
-from olaf.policies.checkpoint import build_policy, load_policy, save_checkpoint
+from olaf.policies.checkpoint import build_policy, load_policy, read_checkpoint, save_checkpoint, weights_fingerprint
 from olaf.policies.mlp_gmm import MLPGMMConfig
 from olaf.policies.resnet import ResNet18Trunk
 from olaf.policies.transformer_gmm import TransformerGMMConfig
@@ -63,6 +63,22 @@ def test_resume_reaches_the_same_weights(can_demos: Path, tmp_path: Path) -> Non
     b, _ = load_policy(tmp_path / "b")
     for (name, pa), (_, pb) in zip(a.state_dict().items(), b.state_dict().items()):
         torch.testing.assert_close(pa, pb, rtol=0, atol=0, msg=name)
+
+
+def test_the_same_training_twice_gives_the_same_weights_fingerprint(can_demos: Path, tmp_path: Path) -> None:
+    for name, seed in (("a", 0), ("b", 0), ("other_seed", 1)):
+        train(_config("mlp-gmm", can_demos, epochs=1, seed=seed), tmp_path / name, progress=False)
+    prints = {name: weights_fingerprint(tmp_path / name) for name in ("a", "b", "other_seed")}
+    assert prints["a"] == prints["b"] != prints["other_seed"] and len(prints["a"]) == 16
+    policy, info = load_policy(tmp_path / "a")  # the same weights saved with other metadata: the same print
+    save_checkpoint(tmp_path / "resaved.pt", policy, info.task, info.env_args, extra={"note": "other"})
+    assert weights_fingerprint(tmp_path / "resaved.pt") == prints["a"]
+    name, weight = next(iter(policy.named_parameters()))
+    assert name in read_checkpoint(tmp_path / "a")["state_dict"]
+    with torch.no_grad():
+        weight.view(-1)[0] = torch.nextafter(weight.view(-1)[0], torch.tensor(float("inf")))
+    save_checkpoint(tmp_path / "nudged.pt", policy, info.task, info.env_args)
+    assert weights_fingerprint(tmp_path / "nudged.pt") != prints["a"]  # one weight's last bit tells
 
 
 def test_existing_run_needs_resume_or_overwrite(can_demos: Path, tmp_path: Path) -> None:

@@ -42,13 +42,15 @@ class StageContext:
 
 
 def pretrain_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
+    from olaf.policies.checkpoint import weights_fingerprint
     from olaf.pretrain import pretrain
 
     overrides = dict(ctx.config.pretrain) | ({} if ctx.config.demos is None else {"demos": ctx.config.demos})
     metrics = pretrain(stage.task, ctx.layout.pretrain_dir(stage.task, stage.seed), seed=stage.seed,
                        eval_n=ctx.config.pretrain_eval_n, workers=ctx.rollouts.workers, overwrite=True,
                        progress=ctx.progress, **overrides)
-    return {"success_rate": metrics["last_success_rate"], "evals": metrics["evals"]}
+    weights = weights_fingerprint(ctx.layout.pretrained_policy(stage.task, stage.seed))
+    return {"success_rate": metrics["last_success_rate"], "evals": metrics["evals"], "weights": weights}
 
 
 def collect_interactions(ctx: StageContext, task: str, seed: int, policy: Path, job: InteractJob,

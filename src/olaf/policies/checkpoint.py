@@ -8,6 +8,7 @@ statistics, the task and env_args it was trained for, the code version, the weig
 
 from __future__ import annotations
 
+import hashlib
 import io
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -85,6 +86,18 @@ def read_checkpoint(path: str | Path) -> dict[str, Any]:
     if payload.get("format_version", 0) > FORMAT_VERSION:
         raise OlafError(f"{path}: checkpoint format {payload['format_version']} is newer than this olaf")
     return payload
+
+
+def weights_fingerprint(path: str | Path) -> str:
+    """The SHA-256 of a checkpoint's weights (each tensor's name, dtype, shape and bytes, in name order),
+    the first 16 hex digits: two trainings made the same policy if and only if (up to a hash collision)
+    these agree, whatever else the files hold (the code version, the training state)."""
+    digest = hashlib.sha256()
+    for name, tensor in sorted(read_checkpoint(path)["state_dict"].items()):
+        if isinstance(tensor, torch.Tensor):
+            digest.update(f"{name}:{tensor.dtype}:{tuple(tensor.shape)}".encode())
+            digest.update(tensor.contiguous().numpy().tobytes())
+    return digest.hexdigest()[:16]
 
 
 def _check_finite(path: str | Path, payload: dict[str, Any]) -> None:
