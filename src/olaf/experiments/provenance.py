@@ -69,7 +69,8 @@ def source_commit() -> dict[str, Any] | None:
 def machine() -> dict[str, Any]:
     """The machine and software of the process that starts a run: CPU model, the SIMD level torch
     dispatches to, logical cores, the GPUs torch sees and its CUDA, platform, Python and the numerical
-    packages' versions, what else decides floating-point results (:func:`numerics`), olaf's commit. With the ray executor, workers on other nodes are not recorded."""
+    packages' versions, what else decides floating-point results (:func:`numerics`), olaf's commit.
+    With the ray executor, workers on other nodes are not recorded."""
     import torch
 
     versions = {}
