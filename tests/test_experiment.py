@@ -17,7 +17,9 @@ import pytest
 from olaf.errors import OlafError
 from olaf.experiments.config import PRESETS, ExperimentConfig, load_config, slug
 from olaf.experiments.plan import plan
+from olaf.experiments.provenance import numerics
 from olaf.experiments.runner import run_experiment
+from olaf.policies.checkpoint import weights_fingerprint
 
 
 def test_every_preset_loads() -> None:
@@ -348,12 +350,9 @@ def test_rerun_skips_finished_jobs_and_refuses_another_config(tiny_run: tuple[Pa
     assert machine["packages"]["torch"] == torch.__version__ and machine["cores"] == os.cpu_count()
     assert machine["olaf"] is None or len(machine["olaf"]["commit"]) == 40
     assert f"Ran on: {machine['cpu']} ({machine['torch_cpu_capability']}" in (out / "results.md").read_text()
-    assert set(machine["numerics"]) == {"cpu_vendor", "simd", "env"}  # what else decides the floats
-    assert all(os.environ[k] == v for k, v in machine["numerics"]["env"].items())
-    from olaf.policies.checkpoint import weights_fingerprint
-
+    assert machine["numerics"] == numerics()  # what else decides the floats (the test below reads it)
     pretrained = json.loads((out / "can" / "seed0" / "pretrain.done.json").read_text())
-    assert pretrained["weights"] == weights_fingerprint(out / "can" / "seed0" / "pretrain" / "policy")
+    assert pretrained["weights_fingerprint"] == weights_fingerprint(out / "can" / "seed0" / "pretrain" / "policy")
     with pytest.raises(OlafError, match="different experiment.*interactions"):
         run_experiment(load_config("tiny", {"interactions": 4}), out, progress=False)
     # a folder written before a config key existed (here: reasons) resumes; the key at its default
@@ -364,6 +363,21 @@ def test_rerun_skips_finished_jobs_and_refuses_another_config(tiny_run: tuple[Pa
     # reasons given are a difference, and they are printed with the tables
     with pytest.raises(OlafError, match=r"different experiment \(keys \['reasons'\]"):
         run_experiment(load_config("tiny", {"reasons": {"k": "the paper's"}}), out, progress=False)
+
+
+def test_a_run_records_what_besides_the_code_decides_its_floats(tmp_path: Path,
+                                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    cpuinfo = tmp_path / "cpuinfo"
+    cpuinfo.write_text("processor\t: 0\nvendor_id\t: GenuineIntel\nmodel name\t: Some Xeon\n"
+                       "flags\t\t: fpu sse2 fma avx avx2 avx512bw\n\nprocessor\t: 1\nvendor_id\t: GenuineIntel\n")
+    monkeypatch.setenv("MKL_CBWR", "COMPATIBLE")
+    monkeypatch.delenv("ATEN_CPU_CAPABILITY", raising=False)
+    found = numerics(cpuinfo)
+    assert found["cpu_vendor"] == "GenuineIntel"
+    assert found["simd"] == ["fma", "avx2"]  # avx512bw is not avx512f: a flag is matched whole
+    assert found["env"]["MKL_CBWR"] == "COMPATIBLE" and "ATEN_CPU_CAPABILITY" not in found["env"]
+    missing = numerics(tmp_path / "none")  # not Linux: nothing guessed
+    assert missing["cpu_vendor"] is None and missing["simd"] is None
 
 
 def _olaf(*args: str) -> list[str]:

@@ -1,10 +1,12 @@
 """What made a run: the machine, the library versions and olaf's commit, kept in ``runs.json``.
 
-The same config and seed give the same pipeline on one machine, and not across machines
-(benchmarks/RESULTS.md, "Not the same data": Can seed 93's and 95's pretraining and interactions
-differed between days' machines, and the code of both days gives one and the same policy on a third):
-so each run says where it ran, and a rerun that disagrees with an archive can be told apart from a
-changed result; the pretraining stage records its weights' fingerprint for the same reason.
+The same config and seed give the same pipeline on one machine, and not across machines: Can seed
+93's and 95's demos, pretraining and interactions differed between days, whose machines and
+installed packages nothing recorded, and the code of two of those days makes one and the same
+pretrained policy on a third machine (benchmarks/RESULTS.md, "The same config on another day").
+So each run says where it ran and what besides the code decides its floating-point results, and
+the pretraining stage records its weights' fingerprint; only a rerun on the machine a run names
+tells a changed result from another machine's draw.
 """
 
 from __future__ import annotations
@@ -18,17 +20,19 @@ from typing import Any
 
 PACKAGES = ("torch", "numpy", "mujoco", "robosuite", "h5py")
 # settings that change floating-point results without changing the code: MKL's numerical-reproducibility
-# mode (MKL_CBWR changed the pretrained policy on one machine, 2026-12-24) and instruction caps, torch's
-# and numpy's SIMD dispatch, thread counts
-NUMERIC_ENV = ("MKL_CBWR", "MKL_ENABLE_INSTRUCTIONS", "ATEN_CPU_CAPABILITY", "NPY_DISABLE_CPU_FEATURES",
+# mode (MKL_CBWR changed a pretraining's rollouts on one machine, 2026-12-24), its instruction caps and
+# vendor override, oneDNN's and OpenBLAS's kernel choice, torch's and numpy's SIMD dispatch, thread counts
+NUMERIC_ENV = ("MKL_CBWR", "MKL_ENABLE_INSTRUCTIONS", "MKL_DEBUG_CPU_TYPE", "ONEDNN_MAX_CPU_ISA",
+               "DNNL_MAX_CPU_ISA", "OPENBLAS_CORETYPE", "ATEN_CPU_CAPABILITY", "NPY_DISABLE_CPU_FEATURES",
                "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-SIMD_FLAGS = ("fma", "avx2", "avx512f")  # the instruction sets the numerical libraries dispatch on
+SIMD_FLAGS = ("fma", "avx2", "avx512f")  # the x86 instruction sets the numerical libraries dispatch on
+CPUINFO = Path("/proc/cpuinfo")
 
 
-def _cpuinfo(field: str) -> str | None:
-    """The first ``field`` of ``/proc/cpuinfo`` (Linux), or None."""
+def _cpuinfo(field: str, path: Path = CPUINFO) -> str | None:
+    """The first ``field`` of ``path`` (Linux's ``/proc/cpuinfo``), or None where it is not there."""
     try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
+        for line in path.read_text().splitlines():
             if line.split(":", 1)[0].strip() == field:
                 return line.split(":", 1)[1].strip()
     except OSError:
@@ -41,13 +45,17 @@ def cpu_model() -> str:
     return _cpuinfo("model name") or platform.processor() or platform.machine()
 
 
-def numerics() -> dict[str, Any]:
+def numerics(cpuinfo: Path = CPUINFO) -> dict[str, Any]:
     """What besides the code decides the floating-point results: the CPU's vendor (MKL chooses its
-    kernels by vendor as well as by instruction set), which of :data:`SIMD_FLAGS` it has (None where
-    ``/proc/cpuinfo`` is not there) and the :data:`NUMERIC_ENV` variables that are set."""
-    flags = _cpuinfo("flags")
-    return {"cpu_vendor": _cpuinfo("vendor_id"),
+    kernels by vendor as well as by instruction set), which of the x86 :data:`SIMD_FLAGS` it has
+    (None where ``cpuinfo`` has no ``flags`` line, e.g. not Linux on x86), the BLAS torch was built
+    with, and the :data:`NUMERIC_ENV` variables that are set."""
+    import torch
+
+    flags = _cpuinfo("flags", cpuinfo)
+    return {"cpu_vendor": _cpuinfo("vendor_id", cpuinfo),
             "simd": None if flags is None else [f for f in SIMD_FLAGS if f in flags.split()],
+            "torch_mkl": torch.backends.mkl.is_available(),
             "env": {name: os.environ[name] for name in NUMERIC_ENV if name in os.environ}}
 
 

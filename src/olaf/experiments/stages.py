@@ -49,8 +49,9 @@ def pretrain_stage(ctx: StageContext, stage: Stage) -> dict[str, Any]:
     metrics = pretrain(stage.task, ctx.layout.pretrain_dir(stage.task, stage.seed), seed=stage.seed,
                        eval_n=ctx.config.pretrain_eval_n, workers=ctx.rollouts.workers, overwrite=True,
                        progress=ctx.progress, **overrides)
-    weights = weights_fingerprint(ctx.layout.pretrained_policy(stage.task, stage.seed))
-    return {"success_rate": metrics["last_success_rate"], "evals": metrics["evals"], "weights": weights}
+    fingerprint = weights_fingerprint(ctx.layout.pretrained_policy(stage.task, stage.seed))
+    return {"success_rate": metrics["last_success_rate"], "evals": metrics["evals"],
+            "weights_fingerprint": fingerprint}
 
 
 def collect_interactions(ctx: StageContext, task: str, seed: int, policy: Path, job: InteractJob,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import io
+import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -89,14 +90,18 @@ def read_checkpoint(path: str | Path) -> dict[str, Any]:
 
 
 def weights_fingerprint(path: str | Path) -> str:
-    """The SHA-256 of a checkpoint's weights (each tensor's name, dtype, shape and bytes, in name order),
-    the first 16 hex digits: two trainings made the same policy if and only if (up to a hash collision)
-    these agree, whatever else the files hold (the code version, the training state)."""
-    digest = hashlib.sha256()
-    for name, tensor in sorted(read_checkpoint(path)["state_dict"].items()):
+    """The first 16 hex digits of a SHA-256 over a checkpoint's policy name, its config and its weights
+    (the state dict, normalization buffers included: each tensor's name, dtype, shape and bytes, in name
+    order). Two trainings made the same policy if and only if (up to a hash collision) these agree,
+    whatever else the files hold (the code version, the training state, extras). The same policy can
+    still act otherwise where inference rounds otherwise (benchmarks/RESULTS.md, "The same config on
+    another day")."""
+    payload = read_checkpoint(path)
+    digest = hashlib.sha256(json.dumps([payload.get("policy"), payload.get("config")], sort_keys=True).encode())
+    for name, tensor in sorted(payload["state_dict"].items()):
         if isinstance(tensor, torch.Tensor):
             digest.update(f"{name}:{tensor.dtype}:{tuple(tensor.shape)}".encode())
-            digest.update(tensor.contiguous().numpy().tobytes())
+            digest.update(tensor.detach().contiguous().reshape(-1).view(torch.uint8).numpy().tobytes())
     return digest.hexdigest()[:16]
 
 
