@@ -12,12 +12,15 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from olaf.errors import OlafError
 from olaf.experiments.config import PRESETS, ExperimentConfig, load_config, slug
 from olaf.experiments.plan import plan
+from olaf.experiments.provenance import machine as this_machine
 from olaf.experiments.provenance import numerics
+from olaf.experiments.report import machines
 from olaf.experiments.runner import run_experiment
 from olaf.policies.checkpoint import weights_fingerprint
 
@@ -378,6 +381,8 @@ def test_a_run_records_what_besides_the_code_decides_its_floats(tmp_path: Path,
     assert found["env"]["MKL_CBWR"] == "COMPATIBLE" and "ATEN_CPU_CAPABILITY" not in found["env"]
     missing = numerics(tmp_path / "none")  # not Linux: nothing guessed
     assert missing["cpu_vendor"] is None and missing["simd"] is None
+    (said,) = machines([{"machine": this_machine()}])  # results.md's "Ran on" says a numerics setting that is set
+    assert "MKL_CBWR=COMPATIBLE" in said and f"numpy {np.__version__}" in said
 
 
 def _olaf(*args: str) -> list[str]:
