@@ -11,6 +11,7 @@ tells a changed result from another machine's draw.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import platform
 import subprocess
@@ -45,16 +46,34 @@ def cpu_model() -> str:
     return _cpuinfo("model name") or platform.processor() or platform.machine()
 
 
+def cpu_id(cpuinfo: Path = CPUINFO) -> str | None:
+    """The x86 CPU's family, model and stepping (``"26-2-1"``), which name its microarchitecture where a
+    virtual machine's model name does not: two machines that both said "AMD EPYC" with AVX-512 made
+    other demos and weights from one config (2026-12-24 and 2026-12-25); None where not recorded."""
+    parts = [_cpuinfo(field, cpuinfo) for field in ("cpu family", "model", "stepping")]
+    return None if None in parts else "-".join(parts)  # type: ignore[arg-type]
+
+
+def flags_digest(flags: str | None) -> str | None:
+    """16 hex digits of SHA-256 over the CPU's sorted flag set: equal exactly when two machines expose
+    the same instructions (the whole list is too long to keep in every run record)."""
+    if flags is None:
+        return None
+    return hashlib.sha256(" ".join(sorted(set(flags.split()))).encode()).hexdigest()[:16]
+
+
 def numerics(cpuinfo: Path = CPUINFO) -> dict[str, Any]:
     """What besides the code decides the floating-point results: the CPU's vendor (MKL chooses its
-    kernels by vendor as well as by instruction set), which of the x86 :data:`SIMD_FLAGS` it has
-    (None where ``cpuinfo`` has no ``flags`` line, e.g. not Linux on x86), the BLAS torch was built
-    with, and the :data:`NUMERIC_ENV` variables that are set."""
+    kernels by vendor as well as by instruction set), its family, model and stepping
+    (:func:`cpu_id`), which of the x86 :data:`SIMD_FLAGS` it has and a digest of all its flags
+    (:func:`flags_digest`; None where ``cpuinfo`` has no ``flags`` line, e.g. not Linux on x86),
+    the BLAS torch was built with, and the :data:`NUMERIC_ENV` variables that are set."""
     import torch
 
     flags = _cpuinfo("flags", cpuinfo)
-    return {"cpu_vendor": _cpuinfo("vendor_id", cpuinfo),
+    return {"cpu_vendor": _cpuinfo("vendor_id", cpuinfo), "cpu_id": cpu_id(cpuinfo),
             "simd": None if flags is None else [f for f in SIMD_FLAGS if f in flags.split()],
+            "flags_digest": flags_digest(flags),
             "torch_mkl": torch.backends.mkl.is_available(),
             "env": {name: os.environ[name] for name in NUMERIC_ENV if name in os.environ}}
 

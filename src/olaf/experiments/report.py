@@ -317,8 +317,10 @@ def machines(runs: list[dict[str, Any]]) -> list[str]:
         commit = (source.get("commit", "")[:7] + (" with modified src" if source.get("src_modified") else "")
                   if source else "no git checkout")
         gpus = f", {', '.join(m['gpus'])} (CUDA {m['cuda']})" if m.get("gpus") else ""
-        numerics = "".join(f", {k}={v}" for k, v in (m.get("numerics") or {}).get("env", {}).items())
-        text = (f"{m['cpu']} ({m['torch_cpu_capability']}, {m['cores']} cores){gpus}, torch "
+        recorded = m.get("numerics") or {}
+        numerics = "".join(f", {k}={v}" for k, v in recorded.get("env", {}).items())
+        cpu = m["cpu"] + (f" {recorded['cpu_id']}" if recorded.get("cpu_id") else "")  # family-model-stepping
+        text = (f"{cpu} ({m['torch_cpu_capability']}, {m['cores']} cores){gpus}, torch "
                 f"{m['packages'].get('torch')}, numpy {m['packages'].get('numpy')}, mujoco "
                 f"{m['packages'].get('mujoco')}{numerics}, olaf {commit}")
         if text not in out:
