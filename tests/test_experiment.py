@@ -371,15 +371,15 @@ def test_rerun_skips_finished_jobs_and_refuses_another_config(tiny_run: tuple[Pa
 def test_a_run_records_what_besides_the_code_decides_its_floats(tmp_path: Path,
                                                                  monkeypatch: pytest.MonkeyPatch) -> None:
     cpuinfo = tmp_path / "cpuinfo"
-    cpuinfo.write_text("processor\t: 0\nvendor_id\t: GenuineIntel\ncpu family\t: 6\nmodel\t\t: 143\n"
-                       "model name\t: Some Xeon\nstepping\t: 8\nflags\t\t: fpu sse2 fma avx avx2 avx512bw\n\n"
+    cpuinfo.write_text("processor\t: 0\nvendor_id\t: GenuineIntel\ncpu family\t: 6\nmodel name\t: Some Xeon\n"
+                       "model\t\t: 143\nstepping\t: 8\nflags\t\t: fpu sse2 fma avx avx2 avx512bw\n\n"
                        "processor\t: 1\nvendor_id\t: GenuineIntel\n")
     monkeypatch.setenv("MKL_CBWR", "COMPATIBLE")
     monkeypatch.delenv("ATEN_CPU_CAPABILITY", raising=False)
     found = numerics(cpuinfo)
     assert found["cpu_vendor"] == "GenuineIntel"
     assert found["simd"] == ["fma", "avx2"]  # avx512bw is not avx512f: a flag is matched whole
-    assert found["cpu_id"] == "6-143-8"  # the microarchitecture the model name may hide
+    assert found["cpu_id"] == "6-143-8"  # the microarchitecture the model name may hide ("model" is not "model name")
     other = tmp_path / "other"  # one more instruction: another digest; the flags' order: the same one
     other.write_text(cpuinfo.read_text().replace("avx512bw", "avx512bw avx512_fp16"))
     shuffled = tmp_path / "shuffled"
@@ -392,8 +392,11 @@ def test_a_run_records_what_besides_the_code_decides_its_floats(tmp_path: Path,
     assert missing["cpu_id"] is None and missing["flags_digest"] is None
     (said,) = machines([{"machine": this_machine()}])  # results.md's "Ran on" says a numerics setting that is set
     assert "MKL_CBWR=COMPATIBLE" in said and f"numpy {np.__version__}" in said
-    here = numerics()["cpu_id"]
-    assert here is None or f" {here} (" in said  # the family-model-stepping beside the model name
+    recorded = {**this_machine(), "cpu": "Some Xeon", "numerics": found}  # a machine of the fixture
+    (fixture,) = machines([{"machine": recorded}])
+    assert fixture.startswith("Some Xeon 6-143-8 (")  # the family-model-stepping beside the model name
+    (older,) = machines([{"machine": {**recorded, "numerics": {}}}])  # a record from before cpu_id
+    assert older.startswith("Some Xeon (")
 
 
 def _olaf(*args: str) -> list[str]:

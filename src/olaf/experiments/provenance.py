@@ -49,14 +49,16 @@ def cpu_model() -> str:
 def cpu_id(cpuinfo: Path = CPUINFO) -> str | None:
     """The x86 CPU's family, model and stepping (``"26-2-1"``), which name its microarchitecture where a
     virtual machine's model name does not: two machines that both said "AMD EPYC" with AVX-512 made
-    other demos and weights from one config (2026-12-24 and 2026-12-25); None where not recorded."""
+    other demos and weights from one config (2026-12-24 and 2026-12-25); None where ``cpuinfo`` lacks
+    one of the three (not Linux on x86)."""
     parts = [_cpuinfo(field, cpuinfo) for field in ("cpu family", "model", "stepping")]
     return None if None in parts else "-".join(parts)  # type: ignore[arg-type]
 
 
 def flags_digest(flags: str | None) -> str | None:
-    """16 hex digits of SHA-256 over the CPU's sorted flag set: equal exactly when two machines expose
-    the same instructions (the whole list is too long to keep in every run record)."""
+    """16 hex digits of SHA-256 over the CPU's sorted flag set (its instruction sets and the other
+    flags the kernel lists): equal exactly when two machines list the same flags, whatever their
+    order (the whole list is too long to keep in every run record)."""
     if flags is None:
         return None
     return hashlib.sha256(" ".join(sorted(set(flags.split()))).encode()).hexdigest()[:16]
