@@ -216,13 +216,22 @@ def test_pretraining_gets_the_configs_settings_beside_m(tmp_path: Path, monkeypa
 
     def fake_pretrain(task: str, out: Path, **kwargs: object) -> dict:
         seen.update(kwargs, task=task)
+        # the stage fingerprints the policy the pretraining wrote, so the stand-in writes a real one
+        from olaf.policies.base import Normalization
+        from olaf.policies.checkpoint import build_policy, save_checkpoint
+
+        policy = build_policy("mlp-gmm", {"obs_keys": ["robot0_eef_pos"], "hidden": [8]}, {"robot0_eef_pos": (3,)},
+                              Normalization({"robot0_eef_pos": ([0.0] * 3, [1.0] * 3)}))
+        (out / "policy").mkdir(parents=True, exist_ok=True)
+        save_checkpoint(out / "policy" / "last.pt", policy, task, {})
         return {"last_success_rate": 0.5, "evals": []}
 
     monkeypatch.setattr(olaf.pretrain, "pretrain", fake_pretrain)
     config = load_config("tiny", {"demos": 50, "pretrain": {"noise": 0.6, "jitter": 0.02}})
     ctx = StageContext(config, Layout(tmp_path), Rollouts())
     stage = Stage("pretrain", "can", 0, "pretrain")
-    pretrain_stage(ctx, stage)
+    done = pretrain_stage(ctx, stage)
+    assert done["weights_fingerprint"] == weights_fingerprint(Layout(tmp_path).pretrained_policy("can", 0))
     assert seen["task"] == "can" and seen["demos"] == 50 and seen["noise"] == 0.6 and seen["jitter"] == 0.02
     seen.clear()
     pretrain_stage(StageContext(load_config("tiny"), Layout(tmp_path), Rollouts()), stage)
@@ -352,7 +361,8 @@ def test_rerun_skips_finished_jobs_and_refuses_another_config(tiny_run: tuple[Pa
     assert machine["torch_cpu_capability"] == torch.backends.cpu.get_cpu_capability()
     assert machine["packages"]["torch"] == torch.__version__ and machine["cores"] == os.cpu_count()
     assert machine["olaf"] is None or len(machine["olaf"]["commit"]) == 40
-    assert f"Ran on: {machine['cpu']} ({machine['torch_cpu_capability']}" in (out / "results.md").read_text()
+    cpu = machine["cpu"] + (f" {machine['numerics']['cpu_id']}" if machine["numerics"].get("cpu_id") else "")
+    assert f"Ran on: {cpu} ({machine['torch_cpu_capability']}" in (out / "results.md").read_text()
     assert machine["numerics"] == numerics()  # what else decides the floats (the test below reads it)
     pretrained = json.loads((out / "can" / "seed0" / "pretrain.done.json").read_text())
     assert pretrained["weights_fingerprint"] == weights_fingerprint(out / "can" / "seed0" / "pretrain" / "policy")
