@@ -22,7 +22,8 @@ from olaf.experiments.provenance import machine as this_machine
 from olaf.experiments.provenance import numerics
 from olaf.experiments.report import machines
 from olaf.experiments.runner import run_experiment
-from olaf.policies.checkpoint import weights_fingerprint
+from olaf.policies.base import Normalization
+from olaf.policies.checkpoint import build_policy, save_checkpoint, weights_fingerprint
 
 
 def test_every_preset_loads() -> None:
@@ -217,9 +218,6 @@ def test_pretraining_gets_the_configs_settings_beside_m(tmp_path: Path, monkeypa
     def fake_pretrain(task: str, out: Path, **kwargs: object) -> dict:
         seen.update(kwargs, task=task)
         # the stage fingerprints the policy the pretraining wrote, so the stand-in writes a real one
-        from olaf.policies.base import Normalization
-        from olaf.policies.checkpoint import build_policy, save_checkpoint
-
         policy = build_policy("mlp-gmm", {"obs_keys": ["robot0_eef_pos"], "hidden": [8]}, {"robot0_eef_pos": (3,)},
                               Normalization({"robot0_eef_pos": ([0.0] * 3, [1.0] * 3)}))
         (out / "policy").mkdir(parents=True, exist_ok=True)
@@ -361,8 +359,8 @@ def test_rerun_skips_finished_jobs_and_refuses_another_config(tiny_run: tuple[Pa
     assert machine["torch_cpu_capability"] == torch.backends.cpu.get_cpu_capability()
     assert machine["packages"]["torch"] == torch.__version__ and machine["cores"] == os.cpu_count()
     assert machine["olaf"] is None or len(machine["olaf"]["commit"]) == 40
-    cpu = machine["cpu"] + (f" {machine['numerics']['cpu_id']}" if machine["numerics"].get("cpu_id") else "")
-    assert f"Ran on: {cpu} ({machine['torch_cpu_capability']}" in (out / "results.md").read_text()
+    said = (out / "results.md").read_text()  # the family-model-stepping's place is the fixture test's below
+    assert f"Ran on: {machine['cpu']}" in said and f"({machine['torch_cpu_capability']}, " in said
     assert machine["numerics"] == numerics()  # what else decides the floats (the test below reads it)
     pretrained = json.loads((out / "can" / "seed0" / "pretrain.done.json").read_text())
     assert pretrained["weights_fingerprint"] == weights_fingerprint(out / "can" / "seed0" / "pretrain" / "policy")

@@ -30,28 +30,32 @@ SIMD_FLAGS = ("fma", "avx2", "avx512f")  # the x86 instruction sets the numerica
 CPUINFO = Path("/proc/cpuinfo")
 
 
-def _cpuinfo(field: str, path: Path = CPUINFO) -> str | None:
-    """The first ``field`` of ``path`` (Linux's ``/proc/cpuinfo``), or None where it is not there."""
+def _cpuinfo(path: Path = CPUINFO) -> dict[str, str]:
+    """Each field of ``path`` (Linux's ``/proc/cpuinfo``) as its first processor lists it, read once;
+    empty where there is no such file (not Linux)."""
+    fields: dict[str, str] = {}
     try:
-        for line in path.read_text().splitlines():
-            if line.split(":", 1)[0].strip() == field:
-                return line.split(":", 1)[1].strip()
+        text = path.read_text()
     except OSError:
-        pass
-    return None
+        return fields
+    for line in text.splitlines():
+        if ":" in line:
+            name, value = line.split(":", 1)
+            fields.setdefault(name.strip(), value.strip())
+    return fields
 
 
 def cpu_model() -> str:
     """The CPU's model name (``/proc/cpuinfo`` on Linux, else what ``platform`` says)."""
-    return _cpuinfo("model name") or platform.processor() or platform.machine()
+    return _cpuinfo().get("model name") or platform.processor() or platform.machine()
 
 
-def cpu_id(cpuinfo: Path = CPUINFO) -> str | None:
-    """The x86 CPU's family, model and stepping (``"26-2-1"``), which name its microarchitecture where a
-    virtual machine's model name does not: two machines that both said "AMD EPYC" with AVX-512 made
-    other demos and weights from one config (2026-12-24 and 2026-12-25); None where ``cpuinfo`` lacks
-    one of the three (not Linux on x86)."""
-    parts = [_cpuinfo(field, cpuinfo) for field in ("cpu family", "model", "stepping")]
+def cpu_id(fields: dict[str, str]) -> str | None:
+    """The x86 CPU's family, model and stepping (``"26-2-1"``) from its :func:`_cpuinfo` fields, which
+    name its microarchitecture where a virtual machine's model name does not: two machines that both
+    said "AMD EPYC" with AVX-512 made other demos and weights from one config (2026-12-24 and
+    2026-12-25); None where one of the three is missing (not Linux on x86)."""
+    parts = [fields.get(name) for name in ("cpu family", "model", "stepping")]
     return None if None in parts else "-".join(parts)  # type: ignore[arg-type]
 
 
@@ -72,8 +76,9 @@ def numerics(cpuinfo: Path = CPUINFO) -> dict[str, Any]:
     the BLAS torch was built with, and the :data:`NUMERIC_ENV` variables that are set."""
     import torch
 
-    flags = _cpuinfo("flags", cpuinfo)
-    return {"cpu_vendor": _cpuinfo("vendor_id", cpuinfo), "cpu_id": cpu_id(cpuinfo),
+    fields = _cpuinfo(cpuinfo)
+    flags = fields.get("flags")
+    return {"cpu_vendor": fields.get("vendor_id"), "cpu_id": cpu_id(fields),
             "simd": None if flags is None else [f for f in SIMD_FLAGS if f in flags.split()],
             "flags_digest": flags_digest(flags),
             "torch_mkl": torch.backends.mkl.is_available(),
