@@ -54,8 +54,13 @@ def test_killed_interaction_keeps_finished_episodes(can_policy: Path, tmp_path: 
         time.sleep(0.2)
     os.kill(proc.pid, signal.SIGKILL)
     proc.communicate(timeout=30)
-    report = check_dataset(out)
-    assert report.episodes >= 2
+    report = check_dataset(out)  # the index links the finished shards, but for one the kill may have
+    finished = len(list(parts.glob("demo_*.hdf5")))  # landed on after its shard and before its index
+    assert finished >= 2 and finished in (report.episodes, report.episodes + 1) and "killed" in report.incomplete
+    folded = subprocess.run([sys.executable, "-m", "olaf.cli", "fold", str(out)], capture_output=True, text=True,
+                            timeout=60)
+    assert folded.returncode == 0 and f"folded {finished} episodes" in folded.stdout  # no finished episode lost
+    assert check_dataset(out).episodes == finished
 
 
 def test_each_stop_records_whether_its_correction_gives_the_model_orders(can_interactions: Path) -> None:
